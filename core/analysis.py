@@ -12,9 +12,15 @@ Choices (physics.md leaves them open):
   at ``(u_f, delta)`` is equivalent to the scaled one at ``(u_s, delta)`` (physics.md section 6).
 * The predicted full-size radius is signed like ``R_s`` (positive for a left turn) and ``None``
   straight ahead (zero steer).
-* Each single-track model is built once (:func:`pibrick.core.single_track.state_space`) and
-  reused for the steady state and the similarity error; the 2x2 frequency response is evaluated
-  in closed form over the whole grid at once (no Python loop over frequencies, no scipy).
+* Each single-track model is built once (the coefficients of
+  :func:`pibrick.core.single_track.state_space`) and reused for the steady state and the
+  similarity error; the 2x2 frequency response is evaluated in closed form over the whole grid
+  at once (no Python loop over frequencies, no scipy).
+* What depends on the two vehicles only (the pair checked, the Pi_C speed ratio ``u_s/u_f``, the
+  single-track moments, the speed-independent Pi groups and sentences) is prepared once in an
+  :class:`AnalysisPair` (:func:`prepare_pair`); :func:`analyse_pair` analyses it at one
+  manoeuvre, and :func:`analyse` is the two in one call. A sweep over speeds and steer angles
+  of one truck (the server's ``POST /analysis``) prepares its pair once.
 * A vehicle that is unstable at its speed (oversteer above the critical speed) has no steady
   state: :class:`~pibrick.core.single_track.YawInstability` is raised, for the scale model with
   the field path ``scale_model.speed_mps``.
@@ -29,20 +35,28 @@ import numpy as np
 
 from .errors import PibrickError, with_prefix
 from .similarity import (
+    _DEFAULT_BAND,
     FroudeSimilarity,
     PiComparison,
     ScaleFactors,
     SimilarityError,
-    _compare_pi_groups,
+    _check_band,
+    _check_pair,
+    _frequency_grid,
     _froude,
+    _group_names,
+    _group_values,
     _scale_factors,
-    scale_model_speed,
-    similarity_error_from_state_space,
+    _similarity_error,
+    _speed_ratio,
+    deviation,
 )
+from .similarity import _speed as _pair_speed
 from .single_track import (
     SteadyState,
-    _ab,
+    _ab_from_moments,
     _check_stable,
+    _moments,
     _speed,
     _steer,
     modal,
@@ -51,7 +65,7 @@ from .single_track import (
 )
 from .vehicle import Vehicle
 
-__all__ = ["Analysis", "VehicleResult", "analyse"]
+__all__ = ["Analysis", "AnalysisPair", "VehicleResult", "analyse", "analyse_pair", "prepare_pair"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,13 +113,105 @@ class Analysis:
     assumptions: tuple[str, ...]
 
 
-def _vehicle_result(vehicle: Vehicle, u: float, steer_rad: float, prefix: str | None) -> VehicleResult:
-    """:func:`_vehicle_result_reference` with the state-space coefficients computed once: the
-    same checks in the same order (speed, steer, stability) and the same floating-point
-    operations as ``state_space``, ``steady_state`` and ``modal`` (physics.md section 2)."""
+@dataclass(frozen=True, slots=True)
+class AnalysisPair:
+    """A full-size vehicle and its scale model prepared for :func:`analyse_pair` (module docstring).
+
+    Attributes
+    ----------
+    full, scale : Vehicle
+    speed_ratio : float
+        ``u_s / u_f`` of :func:`~pibrick.core.similarity.scale_model_speed` (the same at every speed).
+    full_moments, scale_moments : tuple of float
+        ``S0, S1, S2, K0, K1`` of each vehicle (:func:`pibrick.core.single_track._moments`).
+    group_names : tuple of (str, str)
+        ``(name, expression)`` of every Pi group, in the order of the analysis.
+    fixed_groups : tuple of PiComparison
+        The groups that do not depend on the speed: ``Pi_I``, ``Pi_x,i``, ``k_i``.
+    full_stiffness, scale_stiffness : tuple of float
+        ``C_i`` of each vehicle (``Pi_C,i = C_i l/(m u^2)``).
+    fixed_notes : tuple of str
+        The assumptions that hold at every manoeuvre, before the speed-dependent ones.
+    inertia_note : str or None
+        The yaw-inertia sentence when ``Pi_I`` deviates by more than 1 %.
+    """
+
+    full: Vehicle
+    scale: Vehicle
+    speed_ratio: float
+    full_moments: tuple[float, float, float, float, float]
+    scale_moments: tuple[float, float, float, float, float]
+    group_names: tuple[tuple[str, str], ...]
+    fixed_groups: tuple[PiComparison, ...]
+    full_stiffness: tuple[float, ...]
+    scale_stiffness: tuple[float, ...]
+    fixed_notes: tuple[str, ...]
+    inertia_note: str | None
+
+
+def prepare_pair(full: Vehicle, scale: Vehicle) -> AnalysisPair:
+    """The :class:`AnalysisPair` of a full-size vehicle and its scale model.
+
+    Raises
+    ------
+    InvalidParameter
+        Not vehicles, or different axle counts (field ``scale_model.axles``).
+    """
+    _check_pair(full, scale)
+    n = full.n_axles
+    names = _group_names(n)
+    # the speed-independent groups (Pi_I, Pi_x,i, k_i) at any speed: u = 1 m/s
+    vf, vs = _group_values(full, 1.0), _group_values(scale, 1.0)
+    fixed = tuple(
+        PiComparison(nm, ex, f, sc, deviation(f, sc))
+        for i, ((nm, ex), f, sc) in enumerate(zip(names, vf, vs))
+        if not 1 <= i <= n
+    )
+    k_l = full.reference_length_m / scale.reference_length_m
+    notes = (
+        (
+            "Linear single-track model (physics.md section 2): constant forward speed, small angles, "
+            "linear axle side forces F_i = C_i (k_i delta_1 - beta - x_i r/u), no roll or load transfer."
+        ),
+        (
+            f"Reference length l = first to last axle: {full.reference_length_m:.4g} m full size, "
+            f"{scale.reference_length_m:.4g} m scale model (length scale k_l = {k_l:.4g})."
+        ),
+    )
+    pi_i = fixed[0]
+    inertia_note = None
+    if abs(pi_i.deviation) > 0.01:
+        k_m = full.mass_kg / scale.mass_kg
+        inertia_note = (
+            f"Yaw inertia is not similar: Pi_I deviates by {pi_i.deviation:+.1%} (actual inertia "
+            f"ratio {full.yaw_inertia_kgm2 / scale.yaw_inertia_kgm2:.4g}, required k_m k_l^2 = {k_m * k_l * k_l:.4g})."
+        )
+    return AnalysisPair(
+        full=full,
+        scale=scale,
+        speed_ratio=_speed_ratio(full, scale),
+        full_moments=_moments(full),
+        scale_moments=_moments(scale),
+        group_names=names,
+        fixed_groups=fixed,
+        full_stiffness=tuple(a.cornering_stiffness_n_per_rad for a in full.axles),
+        scale_stiffness=tuple(a.cornering_stiffness_n_per_rad for a in scale.axles),
+        fixed_notes=notes,
+        inertia_note=inertia_note,
+    )
+
+
+def _vehicle_result(
+    vehicle: Vehicle, moments: tuple[float, float, float, float, float], u: float, steer_rad: float, prefix: str | None
+) -> tuple[VehicleResult, tuple[float, float, float, float, float, float]]:
+    """:func:`_vehicle_result_reference` from the vehicle's single-track moments (computed once
+    per pair), with its state-space coefficients: the same checks in the same order (speed,
+    steer, stability) and the same floating-point operations as ``state_space``,
+    ``steady_state`` and ``modal`` (physics.md section 2)."""
     try:
         u = _speed(u)
-        a11, a12, a21, a22, b1, b2 = _ab(vehicle, u)
+        coeffs = _ab_from_moments(moments, vehicle.mass_kg, vehicle.yaw_inertia_kgm2, u)
+        a11, a12, a21, a22, b1, b2 = coeffs
         d = _steer(steer_rad)
         det = a11 * a22 - a12 * a21
         _check_stable(det, vehicle, u)
@@ -136,7 +242,7 @@ def _vehicle_result(vehicle: Vehicle, u: float, steer_rad: float, prefix: str | 
     b = np.array([b1, b2])
     a.flags.writeable = False
     b.flags.writeable = False
-    return VehicleResult(
+    result = VehicleResult(
         speed_mps=u,
         reference_length_m=vehicle.reference_length_m,
         state_matrix=a,
@@ -145,6 +251,7 @@ def _vehicle_result(vehicle: Vehicle, u: float, steer_rad: float, prefix: str | 
         eigenvalues=eig,
         stable=bool(tr < 0.0),
     )
+    return result, coeffs
 
 
 def _vehicle_result_reference(vehicle: Vehicle, u: float, steer_rad: float, prefix: str | None) -> VehicleResult:
@@ -172,8 +279,7 @@ def _vehicle_result_reference(vehicle: Vehicle, u: float, steer_rad: float, pref
 
 
 def _assumptions(
-    full: Vehicle,
-    scale: Vehicle,
+    pair: AnalysisPair,
     u_f: float,
     u_s: float,
     factors: ScaleFactors,
@@ -181,16 +287,7 @@ def _assumptions(
     froude: FroudeSimilarity,
     band: tuple[float, float],
 ) -> tuple[str, ...]:
-    out = [
-        (
-            "Linear single-track model (physics.md section 2): constant forward speed, small angles, "
-            "linear axle side forces F_i = C_i (k_i delta_1 - beta - x_i r/u), no roll or load transfer."
-        ),
-        (
-            f"Reference length l = first to last axle: {full.reference_length_m:.4g} m full size, "
-            f"{scale.reference_length_m:.4g} m scale model (length scale k_l = {factors.length:.4g})."
-        ),
-    ]
+    out = list(pair.fixed_notes)
     worst_c = max((abs(g.deviation) for g in groups if g.name.startswith("Pi_C,")), default=0.0)
     out.append(
         f"Scale-model speed {u_s:.4g} m/s (full size {u_f:.4g} m/s) minimises the squared log "
@@ -202,12 +299,8 @@ def _assumptions(
         f"k_t = {factors.time:.4g} times faster in time, and the full-size turning radius is "
         f"predicted as k_l R_s."
     )
-    pi_i = next(g for g in groups if g.name == "Pi_I")
-    if abs(pi_i.deviation) > 0.01:
-        out.append(
-            f"Yaw inertia is not similar: Pi_I deviates by {pi_i.deviation:+.1%} (actual inertia "
-            f"ratio {factors.yaw_inertia_actual:.4g}, required k_m k_l^2 = {factors.yaw_inertia_required:.4g})."
-        )
+    if pair.inertia_note is not None:
+        out.append(pair.inertia_note)
     if abs(froude.ratio - 1.0) > 1e-6:
         out.append(
             f"Partial similarity: the Froude number u^2/(g l) is not matched (scale/full = "
@@ -230,7 +323,7 @@ def analyse(
     scale: Vehicle,
     full_speed_mps: float,
     steer_rad: float,
-    omega_band: tuple[float, float] = (0.01, 10.0),
+    omega_band: tuple[float, float] = _DEFAULT_BAND,
     n_freq: int = 200,
 ) -> Analysis:
     """Similarity analysis of a full-size vehicle and its scale model (physics.md sections 2, 6).
@@ -259,20 +352,30 @@ def analyse(
     YawInstability
         A vehicle unstable at its speed (field ``speed_mps`` or ``scale_model.speed_mps``).
     """
-    u_s = scale_model_speed(full, scale, full_speed_mps)  # validates the pair and the speed
-    u_f = float(full_speed_mps)
-    res_f = _vehicle_result(full, u_f, steer_rad, None)
-    res_s = _vehicle_result(scale, u_s, steer_rad, "scale_model")  # checks u_s (finite, > 0)
+    return analyse_pair(prepare_pair(full, scale), full_speed_mps, steer_rad, omega_band, n_freq)
+
+
+def analyse_pair(
+    pair: AnalysisPair,
+    full_speed_mps: float,
+    steer_rad: float,
+    omega_band: tuple[float, float] = _DEFAULT_BAND,
+    n_freq: int = 200,
+) -> Analysis:
+    """:func:`analyse` of a prepared pair (:func:`prepare_pair`): the same result, the same errors."""
+    full, scale = pair.full, pair.scale
+    u_f = _pair_speed(full_speed_mps, "speed_mps")
+    u_s = u_f * pair.speed_ratio  # scale_model_speed(full, scale, u_f)
+    res_f, coeffs_f = _vehicle_result(full, pair.full_moments, u_f, steer_rad, None)
+    res_s, coeffs_s = _vehicle_result(scale, pair.scale_moments, u_s, steer_rad, "scale_model")  # checks u_s (finite, > 0)
+    lo, hi, n = _check_band(omega_band, n_freq)
     # the pair and both speeds are checked above: the unchecked forms of scale_factors,
     # compare_pi_groups and froude_partial_similarity
     factors = _scale_factors(full, scale, u_f, u_s)
-    groups = _compare_pi_groups(full, scale, u_f, u_s)
+    groups = _pi_groups(pair, u_f, u_s)
     froude = _froude(full, scale, u_f, u_s)
-    err = similarity_error_from_state_space(
-        (res_f.state_matrix, res_f.input_vector), res_f.reference_length_m, u_f,
-        (res_s.state_matrix, res_s.input_vector), res_s.reference_length_m, u_s,
-        omega_band, n_freq,
-    )
+    err = _similarity_error(coeffs_f, res_f.reference_length_m, u_f, coeffs_s, res_s.reference_length_m, u_s,
+                            _frequency_grid(lo, hi, n))
     r_s = res_s.steady_state.turning_radius_m
     return Analysis(
         full_speed_mps=u_f,
@@ -285,5 +388,20 @@ def analyse(
         predicted_full_size_turning_radius_m=None if r_s is None else factors.length * r_s,
         similarity_error=err,
         froude=froude,
-        assumptions=_assumptions(full, scale, u_f, u_s, factors, groups, froude, omega_band),
+        assumptions=_assumptions(pair, u_f, u_s, factors, groups, froude, (lo, hi)),
     )
+
+
+def _pi_groups(pair: AnalysisPair, u_f: float, u_s: float) -> tuple[PiComparison, ...]:
+    """``compare_pi_groups(full, scale, u_f, u_s)``: the prepared speed-independent groups and the
+    ``Pi_C,i`` at these speeds (the same operations as ``similarity._group_values``)."""
+    full, scale = pair.full, pair.scale
+    f_f = full.reference_length_m / (full.mass_kg * u_f * u_f)
+    f_s = scale.reference_length_m / (scale.mass_kg * u_s * u_s)
+    fixed = pair.fixed_groups
+    out = [fixed[0]]
+    for (nm, ex), c_f, c_s in zip(pair.group_names[1:], pair.full_stiffness, pair.scale_stiffness):
+        vf, vs = c_f * f_f, c_s * f_s
+        out.append(PiComparison(nm, ex, vf, vs, deviation(vf, vs)))
+    out += fixed[1:]
+    return tuple(out)

@@ -106,6 +106,8 @@ __all__ = [
     "default_length_scale",
     "full_size_vehicle",
     "lego_build",
+    "lego_build_at",
+    "lego_build_layout",
     "port_demand",
     "snap_mm",
 ]
@@ -1089,6 +1091,28 @@ def lego_build(config: Configuration, scale_model_speed_mps: float | None = None
     """
     _check_build_args(config, scale_model_speed_mps)
     return _assemble(config, _layout_memo(_LayoutKey(config)), scale_model_speed_mps)
+
+
+def lego_build_layout(config: Configuration) -> _Layout:
+    """The part of :func:`lego_build` that depends on the layout only (memoised like there);
+    :func:`lego_build_at` completes it at a manoeuvre. A caller that analyses one truck at many
+    manoeuvres (the server's ``POST /analysis``) resolves its layout once.
+
+    Raises
+    ------
+    InfeasibleBuild, InvalidParameter
+        As :func:`lego_build`.
+    """
+    _check_build_args(config, None)
+    return _layout_memo(_LayoutKey(config))
+
+
+def lego_build_at(layout: _Layout, config: Configuration, scale_model_speed_mps: float | None = None) -> LegoBuild:
+    """``lego_build(config, scale_model_speed_mps)`` from ``layout = lego_build_layout(c)`` of a
+    configuration ``c`` with the same layout as ``config`` (name, truck, modules and length
+    scale; ``config`` may differ in its manoeuvre: speeds, steer angles, test cases)."""
+    _check_build_args(config, scale_model_speed_mps)
+    return _assemble(config, layout, scale_model_speed_mps)
 
 
 def _check_build_args(config: object, scale_model_speed_mps: float | None) -> None:

@@ -140,7 +140,8 @@ class SimilarityError:
 
     ``magnitude`` is the largest relative magnitude gap, ``phase_deg`` the largest absolute phase
     gap (degrees); ``*_at`` give the dimensionless frequency ``omega l/u`` where each occurs. The
-    arrays (read-only) hold the overlay for plotting.
+    arrays (read-only) hold the overlay for plotting: the complex responses on the grid, their
+    magnitudes, and (computed when asked) their phases in degrees.
     """
 
     magnitude: float
@@ -150,8 +151,32 @@ class SimilarityError:
     dimensionless_frequency: np.ndarray = field(repr=False, compare=False)
     full_size_magnitude: np.ndarray = field(repr=False, compare=False)
     scale_model_magnitude: np.ndarray = field(repr=False, compare=False)
-    full_size_phase_deg: np.ndarray = field(repr=False, compare=False)
-    scale_model_phase_deg: np.ndarray = field(repr=False, compare=False)
+    response_coefficients: tuple[tuple[float, ...], tuple[float, ...]] = field(repr=False, compare=False)
+
+    @property
+    def full_size_response(self) -> np.ndarray:
+        """The complex ``r l/u`` per rad of the full-size vehicle on the grid (read-only)."""
+        return _response_on_grid(self.response_coefficients[0], self.dimensionless_frequency)
+
+    @property
+    def scale_model_response(self) -> np.ndarray:
+        """The complex ``r l/u`` per rad of the scale model on the grid (read-only)."""
+        return _response_on_grid(self.response_coefficients[1], self.dimensionless_frequency)
+
+    @property
+    def full_size_phase_deg(self) -> np.ndarray:
+        """Phase of ``full_size_response`` in degrees, (-180, 180] (read-only)."""
+        return _read_only(np.angle(self.full_size_response, deg=True))
+
+    @property
+    def scale_model_phase_deg(self) -> np.ndarray:
+        """Phase of ``scale_model_response`` in degrees, (-180, 180] (read-only)."""
+        return _read_only(np.angle(self.scale_model_response, deg=True))
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
 
 
 @dataclass(frozen=True, slots=True)
@@ -437,19 +462,13 @@ def _check_band(band: tuple[float, float], n: int) -> tuple[float, float, int]:
 
 
 @lru_cache(maxsize=16)
-def _frequency_grid(lo: float, hi: float, n: int) -> np.ndarray:
-    """The log-spaced dimensionless grid ``omega l/u`` of a band (read-only; the same array for the
-    same band, as every analysis at the default band uses the same grid)."""
+def _frequency_grid(lo: float, hi: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The log-spaced dimensionless grid ``Omega = omega l/u`` of a band and the powers
+    ``[1, y, y^2, y^3]`` of ``y = Omega^2``, shape (4, n) (read-only; the same arrays for the same
+    band, as every analysis at the default band uses the same grid)."""
     grid = np.logspace(math.log10(lo), math.log10(hi), n)
-    grid.flags.writeable = False
-    return grid
-
-
-def _angle_deg(z: np.ndarray) -> np.ndarray:
-    """``np.angle(z, deg=True)`` (its own two operations, without the generic wrapper)."""
-    a = np.arctan2(z.imag, z.real)
-    a *= 180 / np.pi
-    return a
+    y = grid * grid
+    return _read_only(grid), _read_only(np.stack([np.ones_like(y), y, y * y, y * y * y]))
 
 
 def similarity_error_from_state_space(
@@ -462,53 +481,90 @@ def similarity_error_from_state_space(
     band: tuple[float, float] = _DEFAULT_BAND,
     n: int = 200,
 ) -> SimilarityError:
-    """:func:`similarity_error` from already built ``(A, b)`` pairs (no re-validation of them).
-
-    Used by the analysis to build each model once. Both vehicles' responses are evaluated in
-    one pass over a ``(2, n)`` array (the closed form of the module docstring, element by
-    element the same floating-point operations as :func:`_similarity_error_reference`, which
-    the tests compare it with bit for bit).
-    """
+    """:func:`similarity_error` from already built ``(A, b)`` pairs (no re-validation of them);
+    the same numbers as :func:`_similarity_error_reference` to rounding (the tests compare them)."""
     lo, hi, n = _check_band(band, n)
-    omega_hat = _frequency_grid(lo, hi, n)
-    l_f, u_f = full_reference_length_m, full_speed_mps
-    l_s, u_s = scale_reference_length_m, scale_speed_mps
     (a_f, b_f), (a_s, b_s) = full_state, scale_state
-    # per vehicle (rows): u/l, a11, a22, a12 a21, a21 b1, b2, l/u
-    c = np.array([
-        [u_f / l_f, a_f[0, 0], a_f[1, 1], a_f[0, 1] * a_f[1, 0], a_f[1, 0] * b_f[0], b_f[1], l_f / u_f],
-        [u_s / l_s, a_s[0, 0], a_s[1, 1], a_s[0, 1] * a_s[1, 0], a_s[1, 0] * b_s[0], b_s[1], l_s / u_s],
-    ])
-    # s = j omega per vehicle (omega = Omega u / l); G_r = (a21 b1 + (s - a11) b2) / ((s - a11)(s - a22) - a12 a21)
-    # (the ufuncs write into the arrays made before, operands in the reference's order: the same
-    # operations on every element, two (2, n) complex arrays instead of eight)
-    s = 1j * (omega_hat * c[:, 0:1])
-    sa = s - c[:, 1:2]
-    den = np.subtract(s, c[:, 2:3], out=s)
-    np.multiply(sa, den, out=den)
-    np.subtract(den, c[:, 3:4], out=den)
-    num = np.multiply(sa, c[:, 5:6], out=sa)
-    np.add(c[:, 4:5], num, out=num)
-    g = np.divide(num, den, out=num)
-    np.multiply(g, c[:, 6:7], out=g)
-    g_f, g_s = g[0], g[1]
-    mag = np.abs(g)
-    mag_f, mag_s = mag[0], mag[1]
-    floor = ZERO_GROUP * float(np.maximum.reduce(mag_f)) if mag_f.size else ZERO_GROUP  # = mag_f.max()
+    coeffs_f = (float(a_f[0, 0]), float(a_f[0, 1]), float(a_f[1, 0]), float(a_f[1, 1]), float(b_f[0]), float(b_f[1]))
+    coeffs_s = (float(a_s[0, 0]), float(a_s[0, 1]), float(a_s[1, 0]), float(a_s[1, 1]), float(b_s[0]), float(b_s[1]))
+    return _similarity_error(coeffs_f, full_reference_length_m, full_speed_mps,
+                             coeffs_s, scale_reference_length_m, scale_speed_mps, _frequency_grid(lo, hi, n))
+
+
+def _dimensionless_coefficients(
+    coeffs: tuple[float, float, float, float, float, float], ell: float, u: float
+) -> tuple[float, float, float, float, float]:
+    """``(n0, n1, d0, d1, d2)`` of ``G_r(j omega) l/u = (n0 + n1 x) / (d0 + d1 x + d2 x^2)``,
+    ``x = j Omega``, ``Omega = omega l/u``, of the model ``A = [[a11, a12], [a21, a22]]``,
+    ``b = [b1, b2]``: with ``w = u/l`` and ``s = j Omega w`` the closed form of the module
+    docstring divided through by ``w``: ``n0 = (a21 b1 - a11 b2)/w``, ``n1 = b2``,
+    ``d0 = det A``, ``d1 = -tr(A) w``, ``d2 = w^2``."""
+    a11, a12, a21, a22, b1, b2 = coeffs
+    w = u / ell
+    return ((a21 * b1 - a11 * b2) / w, b2, a11 * a22 - a12 * a21, -(a11 + a22) * w, w * w)
+
+
+def _response_on_grid(c: tuple[float, float, float, float, float], omega_hat: np.ndarray) -> np.ndarray:
+    """The complex ``(n0 + n1 j Omega) / (d0 + d1 j Omega - d2 Omega^2)`` on the grid (read-only)."""
+    n0, n1, d0, d1, d2 = c
+    x = 1j * omega_hat
+    return _read_only((n0 + n1 * x) / (d0 + x * (d1 + d2 * x)))
+
+
+def _similarity_error(
+    coeffs_f: tuple[float, float, float, float, float, float],
+    l_f: float,
+    u_f: float,
+    coeffs_s: tuple[float, float, float, float, float, float],
+    l_s: float,
+    u_s: float,
+    grid: tuple[np.ndarray, np.ndarray],
+) -> SimilarityError:
+    """The similarity error from the state-space coefficients ``(a11, a12, a21, a22, b1, b2)`` of
+    both vehicles on a grid of :func:`_frequency_grid` (the analysis computes them once).
+
+    Everything on the grid is a real polynomial in ``y = Omega^2`` evaluated by one matrix
+    product with the grid's powers ``[1, y, y^2, y^3]``: with ``N(x) = n0 + n1 x`` and
+    ``D(x) = d0 + d1 x + d2 x^2`` (:func:`_dimensionless_coefficients`, ``x = j Omega``),
+    ``|N|^2 = n0^2 + n1^2 y``, ``|D|^2 = d0^2 + (d1^2 - 2 d0 d2) y + d2^2 y^2``, and the phase gap
+    is the angle of ``G_s conj(G_f)``, i.e. of ``R(j Omega)`` with
+    ``R(x) = N_s(x) N_f(-x) D_f(x) D_s(-x)`` (a real polynomial of degree 6: its even terms give
+    the real part, its odd terms ``Omega`` times the imaginary part), wrapped to [0, 180] deg by
+    construction. The complex responses for plotting are evaluated when asked.
+    """
+    omega_hat, powers = grid
+    cf = nf0, nf1, df0, df1, df2 = _dimensionless_coefficients(coeffs_f, l_f, u_f)
+    cs = ns0, ns1, ds0, ds1, ds2 = _dimensionless_coefficients(coeffs_s, l_s, u_s)
+    # R = P Q with P(x) = N_s(x) N_f(-x), Q(x) = D_f(x) D_s(-x)
+    p0, p1, p2 = ns0 * nf0, ns1 * nf0 - ns0 * nf1, -ns1 * nf1
+    q0 = df0 * ds0
+    q1 = df1 * ds0 - df0 * ds1
+    q2 = df2 * ds0 - df1 * ds1 + df0 * ds2
+    q3 = df1 * ds2 - df2 * ds1
+    q4 = df2 * ds2
+    e = np.array([
+        [nf0 * nf0, nf1 * nf1, 0.0, 0.0],
+        [ns0 * ns0, ns1 * ns1, 0.0, 0.0],
+        [df0 * df0, df1 * df1 - 2.0 * df0 * df2, df2 * df2, 0.0],
+        [ds0 * ds0, ds1 * ds1 - 2.0 * ds0 * ds2, ds2 * ds2, 0.0],
+        [p0 * q0, -(p0 * q2 + p1 * q1 + p2 * q0), p0 * q4 + p1 * q3 + p2 * q2, -p2 * q4],  # Re R(j Omega)
+        [p0 * q1 + p1 * q0, -(p0 * q3 + p1 * q2 + p2 * q1), p1 * q4 + p2 * q3, 0.0],  # Im R(j Omega) / Omega
+    ]) @ powers
+    mag = np.divide(e[0:2], e[2:4])
+    np.sqrt(mag, out=mag)
+    mag.flags.writeable = False
+    mag_f, mag_s = mag
+    floor = ZERO_GROUP * float(np.maximum.reduce(mag_f))  # = mag_f.max(), without its wrapper
     rel = np.subtract(mag_s, mag_f)
     np.abs(rel, out=rel)
     np.divide(rel, np.maximum(mag_f, max(floor, 1e-300)), out=rel)
-    cross = np.conj(g_f)
-    np.multiply(g_s, cross, out=cross)
-    dphi = _angle_deg(cross)
-    np.abs(dphi, out=dphi)  # wrapped to [0, 180]
+    dphi = np.multiply(e[5], omega_hat)
+    np.arctan2(dphi, e[4], out=dphi)
+    np.abs(dphi, out=dphi)
     i_m = int(rel.argmax())
     i_p = int(dphi.argmax())
-    phase = _angle_deg(g)
-    arrays = (omega_hat, mag_f, mag_s, phase[0], phase[1])
-    for a in arrays[1:]:
-        a.flags.writeable = False
-    return SimilarityError(float(rel[i_m]), float(dphi[i_p]), float(omega_hat[i_m]), float(omega_hat[i_p]), *arrays)
+    return SimilarityError(float(rel[i_m]), math.degrees(float(dphi[i_p])), float(omega_hat[i_m]),
+                           float(omega_hat[i_p]), omega_hat, mag_f, mag_s, (cf, cs))
 
 
 def _similarity_error_reference(
@@ -536,10 +592,13 @@ def _similarity_error_reference(
     dphi = np.abs(np.angle(g_s * np.conj(g_f), deg=True))  # wrapped to [0, 180]
     i_m = int(np.argmax(rel))
     i_p = int(np.argmax(dphi))
-    arrays = (omega_hat, mag_f, mag_s, np.angle(g_f, deg=True), np.angle(g_s, deg=True))
+    arrays = (omega_hat, mag_f, mag_s)
     for a in arrays:
         a.flags.writeable = False
-    return SimilarityError(float(rel[i_m]), float(dphi[i_p]), float(omega_hat[i_m]), float(omega_hat[i_p]), *arrays)
+    coefficients = tuple(_dimensionless_coefficients(tuple(float(x) for x in (*a_.ravel(), *b_)), ell, u)
+                         for (a_, b_), ell, u in ((full_state, l_f, u_f), (scale_state, l_s, u_s)))
+    return SimilarityError(float(rel[i_m]), float(dphi[i_p]), float(omega_hat[i_m]), float(omega_hat[i_p]), *arrays,
+                           coefficients)
 
 
 def similarity_error(

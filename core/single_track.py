@@ -189,9 +189,15 @@ def _moments(vehicle: Vehicle) -> tuple[float, float, float, float, float]:
 
 
 def _ab(vehicle: Vehicle, u: float) -> tuple[float, float, float, float, float, float]:
-    s0, s1, s2, k0, k1 = _moments(vehicle)
-    m = vehicle.mass_kg
-    iz = vehicle.yaw_inertia_kgm2
+    return _ab_from_moments(_moments(vehicle), vehicle.mass_kg, vehicle.yaw_inertia_kgm2, u)
+
+
+def _ab_from_moments(
+    moments: tuple[float, float, float, float, float], m: float, iz: float, u: float
+) -> tuple[float, float, float, float, float, float]:
+    """``a11, a12, a21, a22, b1, b2`` from :func:`_moments` (which an analysis at many speeds of
+    one vehicle computes once)."""
+    s0, s1, s2, k0, k1 = moments
     return (-s0 / (m * u), -s1 / (m * u * u) - 1.0, -s1 / iz, -s2 / (iz * u), k0 / (m * u), k1 / iz)
 
 

@@ -31,11 +31,11 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable
 from functools import lru_cache
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from pibrick.core import __version__
-from pibrick.core.analysis import Analysis, analyse
+from pibrick.core.analysis import Analysis, AnalysisPair, analyse, analyse_pair, prepare_pair
 from pibrick.core.configuration import Configuration, Module, ModuleKind, TestCase, Truck
 from pibrick.core.errors import InfeasibleBuild, InvalidParameter, PibrickError, with_prefix
 from pibrick.core.estimation import (
@@ -321,27 +321,30 @@ def _config_error_to_body(exc: PibrickError, path: str) -> PibrickError:
 def _vehicle_result(r: Any) -> dict[str, Any]:
     ss = r.steady_state
     radius = ss.turning_radius_m
-    eig = [complex(e) for e in r.eigenvalues]
+    e1, e2 = r.eigenvalues
     return {
         "speed_mps": float(r.speed_mps),
         "reference_length_m": float(r.reference_length_m),
-        "state_matrix": np.asarray(r.state_matrix, dtype=float).tolist(),
-        "input_vector": np.asarray(r.input_vector, dtype=float).tolist(),
+        "state_matrix": r.state_matrix.tolist(),
+        "input_vector": r.input_vector.tolist(),
         "steady_state": {
             "sideslip_rad": float(ss.sideslip_rad),
             "yaw_rate_rad_s": float(ss.yaw_rate_rad_s),
             "turning_radius_m": None if radius is None else float(radius),
             "lateral_acceleration_mps2": float(ss.lateral_acceleration_mps2),
         },
-        "eigenvalues": [{"re": e.real, "im": e.imag} for e in eig],
+        "eigenvalues": [{"re": e1.real, "im": e1.imag}, {"re": e2.real, "im": e2.imag}],
     }
 
 
 def _vehicle_numbers(v: dict[str, Any]) -> list[float]:
     ss = v["steady_state"]
-    out = [v["speed_mps"], v["reference_length_m"], *v["state_matrix"][0], *v["state_matrix"][1], *v["input_vector"]]
-    out += [x for x in ss.values() if x is not None]
-    out += [x for e in v["eigenvalues"] for x in (e["re"], e["im"])]
+    (a11, a12), (a21, a22) = v["state_matrix"]
+    e1, e2 = v["eigenvalues"]
+    out = [v["speed_mps"], v["reference_length_m"], a11, a12, a21, a22, *v["input_vector"], ss["sideslip_rad"],
+           ss["yaw_rate_rad_s"], ss["lateral_acceleration_mps2"], e1["re"], e1["im"], e2["re"], e2["im"]]
+    if ss["turning_radius_m"] is not None:
+        out.append(ss["turning_radius_m"])
     return out
 
 
@@ -350,37 +353,32 @@ def analysis_to_api(a: Analysis, extra_assumptions: Iterable[str] = ()) -> dict[
     sf = a.scale_factors
     r = a.predicted_full_size_turning_radius_m
     factors = {
-        k: float(getattr(sf, k))
-        for k in ("length", "speed", "time", "frequency", "yaw_rate", "lateral_acceleration", "mass", "force")
+        "length": float(sf.length), "speed": float(sf.speed), "time": float(sf.time), "frequency": float(sf.frequency),
+        "yaw_rate": float(sf.yaw_rate), "lateral_acceleration": float(sf.lateral_acceleration),
+        "mass": float(sf.mass), "force": float(sf.force),
     }
-    groups = [
-        {
-            "name": g.name,
-            "expression": g.expression,
-            "full_size": float(g.full_size),
-            "scale_model": float(g.scale_model),
-            "deviation": float(g.deviation),
-        }
-        for g in a.pi_groups
-    ]
+    groups = []
+    numbers = [float(a.scale_model_speed_mps), *factors.values()]
+    for g in a.pi_groups:
+        f, sc, dv = float(g.full_size), float(g.scale_model), float(g.deviation)
+        groups.append({"name": g.name, "expression": g.expression, "full_size": f, "scale_model": sc, "deviation": dv})
+        numbers += (f, sc, dv)
     full, scale = _vehicle_result(a.full_size), _vehicle_result(a.scale_model)
     err = {"magnitude": float(a.similarity_error.magnitude), "phase_deg": float(a.similarity_error.phase_deg)}
-    numbers = [float(a.scale_model_speed_mps), *factors.values(), *err.values(), *_vehicle_numbers(full),
-               *_vehicle_numbers(scale)]
-    numbers += [x for g in groups for x in (g["full_size"], g["scale_model"], g["deviation"])]
+    numbers += (err["magnitude"], err["phase_deg"], *_vehicle_numbers(full), *_vehicle_numbers(scale))
     if r is not None:
         numbers.append(float(r))
     if not all(map(math.isfinite, numbers)):
         raise InvalidParameter("the analysis is not finite for these inputs (values too extreme for the linear model)")
     return {
-        "scale_model_speed_mps": float(a.scale_model_speed_mps),
+        "scale_model_speed_mps": numbers[0],
         "scale_factors": factors,
         "pi_groups": groups,
         "full_size": full,
         "scale_model": scale,
         "predicted_full_size_turning_radius_m": None if r is None else float(r),
         "similarity_error": err,
-        "assumptions": list(a.assumptions) + list(extra_assumptions),
+        "assumptions": [*a.assumptions, *extra_assumptions],
         "combination": None,  # a configuration with a trailer: analyse_configuration fills it
     }
 
@@ -389,13 +387,18 @@ def _lego_scale_model(config: Configuration) -> tuple[Vehicle, list[str]]:
     from pibrick.core.build import lego_build
 
     build = lego_build(config)
+    return build.vehicle, _build_notes(build)
+
+
+def _build_notes(build: Any) -> list[str]:
+    """The assumptions and the feasibility findings (not "ok") of a LEGO build, as analysis notes."""
     notes = [f"LEGO build: {x}" for x in build.assumptions]
     notes += [f"LEGO build feasibility {f.level} ({f.code}): {f.message}" for f in build.feasibility if f.level != "ok"]
-    return build.vehicle, notes
+    return notes
 
 
 class _LayoutKey:
-    """Memo key of :func:`_full_size_layout`: the full-size body's values (with the signs of those
+    """Memo key of :func:`_prepared`: the full-size body's values (with the signs of those
     that may be zero: ``-0`` shows in the layout sentence) and the length scale; it carries the
     request so that the memo computes from it (dropped once stored)."""
 
@@ -418,64 +421,81 @@ class _LayoutKey:
         return isinstance(other, _LayoutKey) and self.key == other.key
 
 
+class _Prepared(NamedTuple):
+    """What the analysis of a Vehicle body with ``scale_model: null`` needs from its layout alone."""
+
+    full: Vehicle
+    #: the body's notes, the LEGO-build sentence and the build's layout notes
+    notes: tuple[str, ...]
+    #: the configuration at the first request's manoeuvre (without the EV3 brick when it does not fit)
+    config: Configuration
+    layout: Any  # pibrick.core.build._Layout of ``config``
+    pair: AnalysisPair
+
+
 @lru_cache(maxsize=256)
-def _full_size_layout(key: _LayoutKey) -> tuple[Vehicle, tuple[str, ...], Configuration]:
-    """The full-size vehicle, its notes and the configuration of a Vehicle body (at the first
-    request's manoeuvre), memoised by the body's values: pure, and errors are not stored (a
-    sweep over speeds and steer angles of one truck resolves and validates its layout once).
-    The stored key lets go of the request once the layout is resolved."""
+def _prepared(key: _LayoutKey) -> _Prepared:
+    """The full-size vehicle, its configuration, the LEGO build's layout part and the prepared
+    analysis pair of a Vehicle body (at the first request's manoeuvre), memoised by the body's
+    values: pure, and errors are not stored (a sweep over speeds and steer angles of one truck
+    resolves, validates and builds its layout once; every manoeuvre is analysed afresh). The
+    stored key lets go of the request once the layout is resolved."""
+    from pibrick.core.build import lego_build_layout
+
     req, key.req = key.req, None
     full, notes = vehicle_to_core(req.full_size, "full_size")
     kw = {"length_scale": req.length_scale, "speed_mps": req.speed_mps, "steer_deg": req.steer_deg}
-    return full, tuple(notes), vehicle_body_to_configuration(req.full_size, full, **kw)
+    config = vehicle_body_to_configuration(req.full_size, full, **kw)
+    try:
+        layout = lego_build_layout(config)
+    except InfeasibleBuild as exc:
+        if not (exc.field or "").startswith(f"modules[{len(config.modules) - 1}]"):
+            raise _config_error_to_body(exc, "full_size") from None
+        # the EV3 brick does not fit at the CoG: build without it (the feasibility list says so)
+        config = vehicle_body_to_configuration(req.full_size, full, with_brick=False, **kw)
+        try:
+            layout = lego_build_layout(config)
+        except PibrickError as exc2:
+            raise _config_error_to_body(exc2, "full_size") from None
+    except PibrickError as exc:
+        raise _config_error_to_body(exc, "full_size") from None
+    notes.append(
+        "scale_model: the LEGO build of the full-size layout "
+        f"({_layout_sentence(config)}) from the part catalogue"
+        + (f" at length scale {req.length_scale:g}." if req.length_scale else " at the product's default length scale.")
+    )
+    return _Prepared(full, tuple(notes), config, layout, prepare_pair(full, layout.lego))
 
 
 def analyse_request(req: s.AnalysisRequest) -> dict[str, Any]:
     """``POST /api/v1/analysis``: resolve both bodies, build the LEGO model when asked, analyse."""
     if req.scale_model is None:
-        # as vehicle_to_core + vehicle_body_to_configuration, the layout part memoised
-        full, layout_notes, config = _full_size_layout(_LayoutKey(req))
-        notes = list(layout_notes)
-        kw = {"length_scale": req.length_scale, "speed_mps": req.speed_mps, "steer_deg": req.steer_deg}
+        # as vehicle_to_core + vehicle_body_to_configuration + lego_build, the layout part memoised
+        from pibrick.core.build import lego_build_at
+
+        prep = _prepared(_LayoutKey(req))
         try:
-            config = config.with_manoeuvre(req.speed_mps, req.steer_deg, (TestCase(req.speed_mps, req.steer_deg),))
+            config = prep.config.with_manoeuvre(req.speed_mps, req.steer_deg, (TestCase(req.speed_mps, req.steer_deg),))
         except PibrickError as exc:
             raise _config_error_to_body(exc, "full_size") from None
-        try:
-            scale, build_notes = _lego_scale_model(config)
-        except InfeasibleBuild as exc:
-            if not (exc.field or "").startswith(f"modules[{len(config.modules) - 1}]"):
-                raise _config_error_to_body(exc, "full_size") from None
-            # the EV3 brick does not fit at the CoG: build without it (the feasibility list says so)
-            config = vehicle_body_to_configuration(req.full_size, full, with_brick=False, **kw)
-            try:
-                scale, build_notes = _lego_scale_model(config)
-            except PibrickError as exc2:
-                raise _config_error_to_body(exc2, "full_size") from None
-        except PibrickError as exc:
-            raise _config_error_to_body(exc, "full_size") from None
-        notes.append(
-            "scale_model: the LEGO build of the full-size layout "
-            f"({_layout_sentence(config)}) from the part catalogue"
-            + (f" at length scale {req.length_scale:g}." if req.length_scale else " at the product's default length scale.")
+        notes = [*prep.notes, *_build_notes(lego_build_at(prep.layout, config))]
+        a = analyse_pair(prep.pair, req.speed_mps, math.radians(req.steer_deg))
+        return analysis_to_api(a, notes)
+    full, notes = vehicle_to_core(req.full_size, "full_size")
+    scale, scale_notes = vehicle_to_core(req.scale_model, "scale_model", lego=True)
+    notes += scale_notes
+    if len(scale.axles) != len(full.axles):
+        raise InvalidParameter(
+            f"scale_model.axles has {len(scale.axles)} axles but full_size.axles has {len(full.axles)}: "
+            "axle i of the scale model pairs with axle i of the full-size vehicle",
+            "scale_model.axles",
+            len(full.axles),
         )
-        notes += build_notes
-    else:
-        full, notes = vehicle_to_core(req.full_size, "full_size")
-        scale, scale_notes = vehicle_to_core(req.scale_model, "scale_model", lego=True)
-        notes += scale_notes
-        if len(scale.axles) != len(full.axles):
-            raise InvalidParameter(
-                f"scale_model.axles has {len(scale.axles)} axles but full_size.axles has {len(full.axles)}: "
-                "axle i of the scale model pairs with axle i of the full-size vehicle",
-                "scale_model.axles",
-                len(full.axles),
-            )
-        if req.length_scale is not None:
-            notes.append(
-                f"length_scale {req.length_scale:g} is not used with an explicit scale_model: the length "
-                "scale is the ratio of the reference lengths."
-            )
+    if req.length_scale is not None:
+        notes.append(
+            f"length_scale {req.length_scale:g} is not used with an explicit scale_model: the length "
+            "scale is the ratio of the reference lengths."
+        )
     a = analyse(full, scale, req.speed_mps, math.radians(req.steer_deg))
     return analysis_to_api(a, notes)
 

@@ -219,8 +219,7 @@ def report_data(config: Any, revision_info: ReportRevision | None = None) -> dic
     err = a.similarity_error
 
     # -- verdict ---------------------------------------------------------------------------------
-    g_f = np.asarray(err.full_size_magnitude) * np.exp(1j * np.radians(err.full_size_phase_deg))
-    g_s = np.asarray(err.scale_model_magnitude) * np.exp(1j * np.radians(err.scale_model_phase_deg))
+    g_f, g_s = err.full_size_response, err.scale_model_response
     verdict_info = verdict(np.asarray(err.dimensionless_frequency), g_f, g_s)
 
     # -- title -----------------------------------------------------------------------------------

@@ -4,8 +4,9 @@ Throughput choices (bench/): the analysis, frequency-response, similarity-scale 
 handlers are ``async def`` and compute inline: each is well under a millisecond of numpy work
 on bounded inputs, and on the GIL the thread-pool hop of a ``def`` handler costs more than it
 buys. Their answers are built as plain dicts (finite numbers checked by :mod:`..translate`) and
-sent as JSON bytes (``pydantic_core.to_json``) without a second validation against the response
-model, which still documents the shape (the schemathesis test checks it). The Pi-group engine
+sent as JSON bytes (``msgspec.json``, about twice as fast as ``pydantic_core.to_json`` on the
+analysis answer) without a second validation against the response model, which still
+documents the shape (the schemathesis test checks it). The Pi-group engine
 (exact fractions, up to 100 quantities) stays a ``def`` handler in the thread pool.
 
 ``POST /analysis`` is served by :class:`JsonBodyRoute`: a valid JSON body is parsed straight
@@ -21,7 +22,7 @@ import inspect
 from collections.abc import Callable, Coroutine
 from typing import Any
 
-import pydantic_core
+import msgspec
 from fastapi import APIRouter, Request
 from fastapi.responses import Response
 from fastapi.routing import APIRoute
@@ -37,7 +38,7 @@ router = APIRouter(prefix="/api/v1", tags=["physics"], responses=errors(413, 415
 
 
 def _json(data: dict) -> Response:
-    return Response(pydantic_core.to_json(data), media_type="application/json")
+    return Response(msgspec.json.encode(data), media_type="application/json")
 
 
 def _is_json(content_type: str | None) -> bool:

@@ -106,7 +106,12 @@ def test_group_values_equal_the_array_version():
         assert sim._group_values(v, u) == sim._group_values_reference(v, u)
 
 
-def test_similarity_error_equals_the_one_vehicle_at_a_time_version_bit_for_bit():
+def test_similarity_error_equals_the_one_vehicle_at_a_time_version():
+    # reference: similarity._similarity_error_reference, G_r(j omega) of one vehicle at a time in
+    # the textbook closed form, then * l/u; the fast form evaluates |N|^2, |D|^2 and the phase
+    # polynomial R(j Omega) as real polynomials in Omega^2 (one matrix product), so they agree
+    # to rounding: magnitudes to 1e-12 relative, phases to 1e-9 deg (the worst seen over 6,000
+    # random pairs at the default and a 5-decade band: 3e-14 and 7e-13 deg)
     from pibrick.core import similarity as sim
     from pibrick.core.single_track import state_space
 
@@ -118,14 +123,23 @@ def test_similarity_error_equals_the_one_vehicle_at_a_time_version_bit_for_bit()
         n = rng.choice([2, 3, 17, 200, 513])
         args = (state_space(f, uf), f.reference_length_m, uf, state_space(s, us), s.reference_length_m, us, band, n)
         fast, ref = sim.similarity_error_from_state_space(*args), sim._similarity_error_reference(*args)
-        assert (fast.magnitude, fast.phase_deg, fast.magnitude_at, fast.phase_at) == (
-            ref.magnitude, ref.phase_deg, ref.magnitude_at, ref.phase_at
-        )
-        for name in ("dimensionless_frequency", "full_size_magnitude", "scale_model_magnitude",
-                     "full_size_phase_deg", "scale_model_phase_deg"):
+        assert fast.magnitude == pytest.approx(ref.magnitude, rel=1e-12, abs=1e-13)
+        assert fast.phase_deg == pytest.approx(ref.phase_deg, abs=1e-9)
+        assert (fast.magnitude_at, fast.phase_at) == (ref.magnitude_at, ref.phase_at)
+        assert np.array_equal(fast.dimensionless_frequency, ref.dimensionless_frequency)
+        for name in ("full_size_magnitude", "scale_model_magnitude"):
             a, r = getattr(fast, name), getattr(ref, name)
-            assert a.shape == r.shape and np.array_equal(a.view(np.int64), r.view(np.int64)), name
+            assert a.shape == r.shape == (n,), name
+            np.testing.assert_allclose(a, r, rtol=1e-12, atol=0, err_msg=name)
             assert not a.flags.writeable
+        # the plotted responses (evaluated when asked) against G_r(j omega) l/u of each vehicle
+        w = fast.dimensionless_frequency
+        for (A, b), ell, u, g, phase in ((args[0], args[1], uf, fast.full_size_response, fast.full_size_phase_deg),
+                                         (args[3], args[4], us, fast.scale_model_response, fast.scale_model_phase_deg)):
+            expected = sim._yaw_rate_response(A, b, w * (u / ell)) * (ell / u)
+            np.testing.assert_allclose(g, expected, rtol=1e-12, atol=0)
+            np.testing.assert_allclose(phase, np.angle(expected, deg=True), rtol=0, atol=1e-9)
+            assert not g.flags.writeable and not phase.flags.writeable
 
 
 def test_scale_model_speed_equals_the_np_mean_form():
@@ -244,6 +258,7 @@ def test_vehicle_result_equals_the_single_track_functions_version():
     import math
 
     from pibrick.core import analysis as an
+    from pibrick.core.single_track import _moments
 
     rng = random.Random(17)
     n_ok = n_err = 0
@@ -253,7 +268,7 @@ def test_vehicle_result_equals_the_single_track_functions_version():
         d = rng.choice([rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), 0.0, 2.0, float("nan")])
         prefix = rng.choice([None, "scale_model"])
         outcomes = []
-        for fn in (an._vehicle_result, an._vehicle_result_reference):
+        for fn in (lambda v, u, d, p: an._vehicle_result(v, _moments(v), u, d, p)[0], an._vehicle_result_reference):
             try:
                 r = fn(v, u, d, prefix)
                 outcomes.append((r.speed_mps, r.reference_length_m, r.state_matrix.tolist(), r.input_vector.tolist(),
@@ -311,3 +326,66 @@ def test_layout_memo_tells_a_negative_zero_from_zero():
         for c in (config, changed, config, changed):
             assert _outcome(b.lego_build, c) == _outcome(b._lego_build_reference, c)
             assert repr(_outcome(b.lego_build, c)) == repr(_outcome(b._lego_build_reference, c))
+
+
+# ------------------------------------------------------------------------------------------------
+# analysis: a prepared pair analysed at many manoeuvres
+# ------------------------------------------------------------------------------------------------
+def _pair_of_random_vehicles(rng: random.Random):
+    from pibrick.core.vehicle import Vehicle
+
+    f = _random_vehicle(rng)
+    s = _random_vehicle(rng)
+    while s.n_axles != f.n_axles:
+        s = _random_vehicle(rng)
+    return f, Vehicle(s.name, s.mass_kg, s.yaw_inertia_kgm2, s.cog_station_m, s.axles)
+
+
+def test_analysis_of_a_prepared_pair_equals_the_public_similarity_functions():
+    # reference: the public functions of core/similarity.py and core/single_track.py, each
+    # validating its own inputs (scale_model_speed, scale_factors, compare_pi_groups,
+    # froude_partial_similarity, similarity_error, state_space, steady_state, modal): one
+    # prepared pair per vehicle pair, analysed at 6 manoeuvres; equal numbers (the similarity
+    # error to the rounding of test_similarity_error_equals_the_one_vehicle_at_a_time_version)
+    import math
+
+    from pibrick.core import analysis as an
+    from pibrick.core import similarity as sim
+    from pibrick.core.single_track import YawInstability, modal, state_space, steady_state
+
+    rng = random.Random(29)
+    n_ok = n_unstable = 0
+    for _ in range(150):
+        f, s = _pair_of_random_vehicles(rng)
+        pair = an.prepare_pair(f, s)
+        for _ in range(6):
+            u_f, d = rng.uniform(0.5, 60.0), rng.uniform(-0.5, 0.5)
+            u_s = sim.scale_model_speed(f, s, u_f)
+            try:
+                a = an.analyse_pair(pair, u_f, d)
+            except YawInstability as exc:
+                n_unstable += 1
+                with pytest.raises(YawInstability) as ref_exc:
+                    for prefix, v, u in (("", f, u_f), ("scale_model.", s, u_s)):
+                        steady_state(v, u, d)
+                assert str(exc) == prefix + str(ref_exc.value)  # the scale model's field is prefixed
+                continue
+            n_ok += 1
+            assert a.scale_model_speed_mps == u_s
+            assert a.scale_factors == sim.scale_factors(f, s, u_f, u_s)
+            assert a.pi_groups == sim.compare_pi_groups(f, s, u_f, u_s)
+            assert a.froude == sim.froude_partial_similarity(f, s, u_f, u_s)
+            ref = sim.similarity_error(f, s, u_f, u_s)
+            assert a.similarity_error.magnitude == pytest.approx(ref.magnitude, rel=1e-12, abs=1e-13)
+            assert a.similarity_error.phase_deg == pytest.approx(ref.phase_deg, abs=1e-9)
+            for res, v, u in ((a.full_size, f, u_f), (a.scale_model, s, u_s)):
+                A, b = state_space(v, u)
+                assert res.state_matrix.tolist() == A.tolist() and res.input_vector.tolist() == b.tolist()
+                assert res.steady_state == steady_state(v, u, d)
+                assert res.eigenvalues == tuple(complex(e) for e in modal(v, u).eigenvalues)
+            r_s = a.scale_model.steady_state.turning_radius_m
+            assert a.predicted_full_size_turning_radius_m == (None if r_s is None else a.scale_factors.length * r_s)
+            assert a.assumptions[1].startswith(f"Reference length l = first to last axle: {f.reference_length_m:.4g} m")
+            assert any(x.startswith(f"Scale-model speed {u_s:.4g} m/s (full size {u_f:.4g} m/s)") for x in a.assumptions)
+            assert math.isfinite(a.similarity_error.magnitude)
+    assert n_ok > 300 and n_unstable > 10

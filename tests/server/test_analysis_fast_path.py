@@ -1,9 +1,12 @@
 """``POST /api/v1/analysis`` with its memos warm equals the same request computed from scratch.
 
-The analysis of a Vehicle body memoises the resolved full-size layout (server/translate.py) and
-the LEGO build's layout part (core/build.py), both keyed by their actual inputs; only the
-manoeuvre (speed, steer) is computed per request. Reference: the same request with both memos
-emptied first (every value resolved, validated and built anew). Compared as JSON bytes (every
+The analysis of a Vehicle body memoises what depends on its layout alone (server/translate.py:
+the resolved full-size vehicle, its configuration, the LEGO build's layout part and the
+prepared analysis pair; core/build.py: the build's layout part), all keyed by their actual
+inputs; the manoeuvre (speed, steer) is analysed per request. References: the same request with
+the memos emptied first (every value resolved, validated and built anew), and the request
+computed the long way from the public functions (vehicle_to_core, vehicle_body_to_configuration,
+lego_build, analyse, analysis_to_api; no memo, no prepared pair). Compared as JSON bytes (every
 bit of every number, -0.0 included) or as the same error (type, message, field, limit).
 """
 
@@ -24,8 +27,49 @@ def _outcome(req: s.AnalysisRequest):
         return (type(exc), str(exc), getattr(exc, "field", None), getattr(exc, "limit", None))
 
 
+def _long_way(req: s.AnalysisRequest) -> dict:
+    """The analysis of a Vehicle body with ``scale_model: null`` from the public functions."""
+    import math
+
+    from pibrick.core.analysis import analyse
+    from pibrick.core.configuration import TestCase
+    from pibrick.core.errors import InfeasibleBuild, PibrickError
+
+    full, notes = t.vehicle_to_core(req.full_size, "full_size")
+    kw = {"length_scale": req.length_scale, "speed_mps": req.speed_mps, "steer_deg": req.steer_deg}
+    config = t.vehicle_body_to_configuration(req.full_size, full, **kw)
+    config = config.with_manoeuvre(req.speed_mps, req.steer_deg, (TestCase(req.speed_mps, req.steer_deg),))
+    try:
+        build = b._lego_build_reference(config)
+    except InfeasibleBuild as exc:
+        if not (exc.field or "").startswith(f"modules[{len(config.modules) - 1}]"):
+            raise t._config_error_to_body(exc, "full_size") from None
+        config = t.vehicle_body_to_configuration(req.full_size, full, with_brick=False, **kw)
+        try:
+            build = b._lego_build_reference(config)
+        except PibrickError as exc2:
+            raise t._config_error_to_body(exc2, "full_size") from None
+    except PibrickError as exc:
+        raise t._config_error_to_body(exc, "full_size") from None
+    notes.append(
+        "scale_model: the LEGO build of the full-size layout "
+        f"({t._layout_sentence(config)}) from the part catalogue"
+        + (f" at length scale {req.length_scale:g}." if req.length_scale else " at the product's default length scale.")
+    )
+    notes += [f"LEGO build: {x}" for x in build.assumptions]
+    notes += [f"LEGO build feasibility {f.level} ({f.code}): {f.message}" for f in build.feasibility if f.level != "ok"]
+    return t.analysis_to_api(analyse(full, build.vehicle, req.speed_mps, math.radians(req.steer_deg)), notes)
+
+
+def _long_way_outcome(req: s.AnalysisRequest):
+    try:
+        return pydantic_core.to_json(_long_way(req))
+    except ValueError as exc:
+        return (type(exc), str(exc), getattr(exc, "field", None), getattr(exc, "limit", None))
+
+
 def _from_scratch(req: s.AnalysisRequest):
-    t._full_size_layout.cache_clear()
+    t._prepared.cache_clear()
     b._layout_memo.cache_clear()
     return _outcome(req)
 
@@ -69,8 +113,10 @@ def test_warm_memos_give_the_answer_computed_from_scratch():
     expected = [_from_scratch(r) for r in reqs]
     n_ok = sum(isinstance(e, bytes) for e in expected)
     assert n_ok > 100 and len(reqs) - n_ok > 30  # both answers and errors are compared
+    for r, e in zip(reqs, expected):
+        assert _long_way_outcome(r) == e, r
     # warm: every request again, in another order, twice (memo hits at other manoeuvres)
-    t._full_size_layout.cache_clear()
+    t._prepared.cache_clear()
     b._layout_memo.cache_clear()
     order = list(range(len(reqs))) * 2
     rng.shuffle(order)
