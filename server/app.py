@@ -50,7 +50,9 @@ class JsonBodyGuard:
     * ``upload_patterns``: ``(compiled regex, (limit_bytes, content_types, setting name))`` for
       paths with an id in them (e.g. ``text/csv`` on ``.../{id}/runs`` under the body limit).
 
-    The body (at most the limit) is read once and replayed to the app.
+    A body with a ``Content-Length`` within the limit is passed on unread (HTTP framing makes
+    the server read exactly that many bytes); a chunked body (at most the limit) is read once,
+    counted and replayed to the app.
     """
 
     def __init__(
@@ -77,6 +79,21 @@ class JsonBodyGuard:
         )
         await send({"type": "http.response.body", "body": body})
 
+    @staticmethod
+    def _content_type(headers: dict) -> str:
+        return headers.get(b"content-type", b"").decode("latin-1").split(";", 1)[0].strip().lower()
+
+    def _content_type_ok(self, headers: dict, upload: tuple | None) -> bool:
+        ctype = self._content_type(headers)
+        if upload and ctype in upload[1]:
+            return True
+        return ctype == "application/json" or (ctype.startswith("application/") and ctype.endswith("+json"))
+
+    async def _reply_415(self, send: Any, headers: dict, upload: tuple | None) -> None:
+        shown = self._content_type(headers) or "none"
+        also = f" or {' or '.join(sorted(upload[1]))}" if upload else ""
+        await self._reply(send, 415, f"Content-Type {shown!r} is not supported: send the body as application/json{also}")
+
     def _too_large(self, limit: int, setting: str = "PIBRICK_MAX_BODY_BYTES") -> str:
         return f"request body exceeds the limit of {limit} bytes ({setting})"
 
@@ -102,7 +119,15 @@ class JsonBodyGuard:
             if int(text) > limit:
                 await self._reply(send, 413, self._too_large(limit, setting))
                 return
-        if length is None and b"transfer-encoding" not in headers and method not in _BODY_METHODS:
+        if length is not None:
+            # a declared length within the limit: the server reads exactly that many bytes as the
+            # body (HTTP framing), so only its content type is checked and the body is not read here
+            if int(text) and method in _BODY_METHODS and not self._content_type_ok(headers, upload):
+                await self._reply_415(send, headers, upload)
+                return
+            await self.app(scope, receive, send)
+            return
+        if b"transfer-encoding" not in headers and method not in _BODY_METHODS:
             await self.app(scope, receive, send)
             return
         chunks: list[bytes] = []
@@ -120,15 +145,9 @@ class JsonBodyGuard:
             if not message.get("more_body", False):
                 break
         body = b"".join(chunks)
-        if body and method in _BODY_METHODS:
-            ctype = headers.get(b"content-type", b"").decode("latin-1").split(";", 1)[0].strip().lower()
-            if upload and ctype in upload[1]:
-                pass
-            elif not (ctype == "application/json" or (ctype.startswith("application/") and ctype.endswith("+json"))):
-                shown = ctype or "none"
-                also = f" or {' or '.join(sorted(upload[1]))}" if upload else ""
-                await self._reply(send, 415, f"Content-Type {shown!r} is not supported: send the body as application/json{also}")
-                return
+        if body and method in _BODY_METHODS and not self._content_type_ok(headers, upload):
+            await self._reply_415(send, headers, upload)
+            return
         sent = False
 
         async def replay() -> dict:
