@@ -5,6 +5,10 @@ masses and tyre stiffnesses (not exactly similar). One ``analyse`` call includes
 speed, scale factors, Pi comparison, both single-track models (state space, steady state,
 eigenvalues) and the similarity error over a 200-point frequency grid. Vehicles are built once
 (outside the timing), as the server validates them once at the edge.
+
+Also, side by side in the same run: ``analyse_pair`` of a pair prepared once (``prepare_pair``,
+what a sweep over speeds and steer angles of one truck and the server's ``POST /analysis`` do),
+cycling through 16 speed / steer manoeuvres.
 """
 
 from __future__ import annotations
@@ -13,7 +17,7 @@ import math
 import statistics
 import time
 
-from pibrick.core.analysis import analyse
+from pibrick.core.analysis import analyse, analyse_pair, prepare_pair
 from pibrick.core.vehicle import Vehicle
 
 TARGET_US = 1000.0
@@ -26,26 +30,37 @@ LEGO = Vehicle.from_arrays(
 )
 
 
-def main(runs: int = 2000, warmup: int = 300) -> dict[str, float]:
-    steer = math.radians(2.0)
-    for _ in range(warmup):
-        analyse(FULL, LEGO, 22.0, steer, (0.01, 10.0), 200)
+def _samples(fn, runs: int, warmup: int) -> list[float]:
+    for i in range(warmup):
+        fn(i)
     samples = []
     clock = time.perf_counter_ns
-    for _ in range(runs):
+    for i in range(runs):
         t0 = clock()
-        analyse(FULL, LEGO, 22.0, steer, (0.01, 10.0), 200)
+        fn(i)
         samples.append((clock() - t0) / 1000.0)
     samples.sort()
+    return samples
+
+
+def main(runs: int = 2000, warmup: int = 300) -> dict[str, float]:
+    steer = math.radians(2.0)
+    samples = _samples(lambda i: analyse(FULL, LEGO, 22.0, steer, (0.01, 10.0), 200), runs, warmup)
     median = statistics.median(samples)
     p90 = samples[int(0.9 * (len(samples) - 1))]
+    pair = prepare_pair(FULL, LEGO)
+    manoeuvres = [(u, math.radians(d)) for u in (10.0, 15.0, 20.0, 25.0) for d in (1.0, 2.0, 3.0, -2.0)]
+    prepared = _samples(lambda i: analyse_pair(pair, *manoeuvres[i % 16]), runs, warmup)
     verdict = "meets" if median <= TARGET_US else "MISSES"
     print(f"analyse(3-axle 6x2 full size vs 1:20 model, 200-point frequency response), {runs} runs:")
     print(f"  median {median:8.1f} us")
     print(f"  p90    {p90:8.1f} us")
     print(f"  min    {samples[0]:8.1f} us")
     print(f"  target {TARGET_US:8.1f} us (median) -> {verdict} the target")
-    return {"median_us": median, "p90_us": p90, "min_us": samples[0], "target_us": TARGET_US}
+    print(f"  analyse_pair of the pair prepared once, 16 manoeuvres cycled: median {statistics.median(prepared):.1f} us, "
+          f"min {prepared[0]:.1f} us")
+    return {"median_us": median, "p90_us": p90, "min_us": samples[0], "target_us": TARGET_US,
+            "prepared_median_us": statistics.median(prepared)}
 
 
 if __name__ == "__main__":
