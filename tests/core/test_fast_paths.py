@@ -134,9 +134,9 @@ def test_similarity_error_equals_the_one_vehicle_at_a_time_version():
             assert not a.flags.writeable
         # the plotted responses (evaluated when asked) against G_r(j omega) l/u of each vehicle
         w = fast.dimensionless_frequency
-        for (A, b), ell, u, g, phase in ((args[0], args[1], uf, fast.full_size_response, fast.full_size_phase_deg),
-                                         (args[3], args[4], us, fast.scale_model_response, fast.scale_model_phase_deg)):
-            expected = sim._yaw_rate_response(A, b, w * (u / ell)) * (ell / u)
+        for (a_m, b_v), ell, u, g, phase in ((args[0], args[1], uf, fast.full_size_response, fast.full_size_phase_deg),
+                                             (args[3], args[4], us, fast.scale_model_response, fast.scale_model_phase_deg)):
+            expected = sim._yaw_rate_response(a_m, b_v, w * (u / ell)) * (ell / u)
             np.testing.assert_allclose(g, expected, rtol=1e-12, atol=0)
             np.testing.assert_allclose(phase, np.angle(expected, deg=True), rtol=0, atol=1e-9)
             assert not g.flags.writeable and not phase.flags.writeable
