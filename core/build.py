@@ -107,6 +107,7 @@ __all__ = [
     "full_size_vehicle",
     "lego_build",
     "lego_build_at",
+    "lego_build_findings",
     "lego_build_layout",
     "port_demand",
     "snap_mm",
@@ -1129,30 +1130,11 @@ def _check_build_args(config: object, scale_model_speed_mps: float | None) -> No
 def _assemble(config: Configuration, lay: _Layout, scale_model_speed_mps: float | None) -> LegoBuild:
     """A :class:`LegoBuild` from the layout part and the manoeuvre of ``config`` (the speed, steer
     and trailer checks run here, per call)."""
-    assumptions = [*lay.head_notes, *lay.tail_notes]
-    checks: list[Feasibility] = list(lay.brick_checks)
-    if scale_model_speed_mps is None:
-        # scale_model_speed(lay.full, lay.lego, u) = u * its speed ratio (the pair is checked in _layout)
-        u_s = float(config.test_speed_mps) * lay.speed_ratio
-        assumptions.append(
-            f"scale-model speed {u_s:.3f} m/s for {config.test_speed_mps:.2f} m/s full-size from the Pi_C-matching rule "
-            "(physics.md section 6) on the vehicles built here"
-        )
-    else:
-        u_s = float(scale_model_speed_mps)
-    checks.append(_check_speed(config, u_s))
-    checks += _check_steer(config, lay.placed)
-    checks += lay.port_checks
-    checks.append(lay.cog_check)
-    if config.trailer is not None:
-        fw = any(p.kind == ModuleKind.FIFTH_WHEEL for p in lay.placed)
-        checks.append(
-            Feasibility(
-                "warning",
-                "trailer",
-                _TRAILER_NOTE + ("" if fw else "; the tractor has no fifth_wheel module, so there is no LEGO semitrailer"),
-            )
-        )
+    speeds = [(config.test_speed_mps, "test_speed_mps")] + [
+        (tc.speed_mps, f"test_cases[{i}]") for i, tc in enumerate(config.test_cases)
+    ]
+    steers = [(config.steer_deg, "steer_deg")] + [(tc.steer_deg, f"test_cases[{i}].steer_deg") for i, tc in enumerate(config.test_cases)]
+    u_s, assumptions, checks = _findings(config, lay, speeds, steers, scale_model_speed_mps)
     return LegoBuild(
         length_scale=lay.k,
         length_scale_source=lay.k_source,
@@ -1169,9 +1151,61 @@ def _assemble(config: Configuration, lay: _Layout, scale_model_speed_mps: float 
         devices=lay.devices,
         ports=lay.ports,
         scale_model_speed_mps=u_s,
-        feasibility=tuple(checks),
-        assumptions=tuple(assumptions),
+        feasibility=checks,
+        assumptions=assumptions,
     )
+
+
+def _findings(
+    config: Configuration,
+    lay: _Layout,
+    speeds: list[tuple[float, str]],
+    steers: list[tuple[float, str]],
+    scale_model_speed_mps: float | None,
+) -> tuple[float, tuple[str, ...], tuple[Feasibility, ...]]:
+    """The model speed, the assumptions and the feasibility findings of a build at its manoeuvres:
+    ``speeds`` and ``steers`` list ``(value, field)`` with the headline manoeuvre first
+    (``test_speed_mps``, ``steer_deg``), then the test cases."""
+    assumptions = [*lay.head_notes, *lay.tail_notes]
+    checks: list[Feasibility] = list(lay.brick_checks)
+    u_test = speeds[0][0]
+    if scale_model_speed_mps is None:
+        # scale_model_speed(lay.full, lay.lego, u) = u * its speed ratio (the pair is checked in _layout)
+        u_s = float(u_test) * lay.speed_ratio
+        assumptions.append(
+            f"scale-model speed {u_s:.3f} m/s for {u_test:.2f} m/s full-size from the Pi_C-matching rule "
+            "(physics.md section 6) on the vehicles built here"
+        )
+    else:
+        u_s = float(scale_model_speed_mps)
+    checks.append(_check_speed(speeds, config.drive_gear_ratio, u_s))
+    checks += _check_steer(steers, config, lay.placed)
+    checks += lay.port_checks
+    checks.append(lay.cog_check)
+    if config.trailer is not None:
+        fw = any(p.kind == ModuleKind.FIFTH_WHEEL for p in lay.placed)
+        checks.append(
+            Feasibility(
+                "warning",
+                "trailer",
+                _TRAILER_NOTE + ("" if fw else "; the tractor has no fifth_wheel module, so there is no LEGO semitrailer"),
+            )
+        )
+    return u_s, tuple(assumptions), tuple(checks)
+
+
+def lego_build_findings(
+    layout: _Layout, config: Configuration, speed_mps: float, steer_deg: float
+) -> tuple[tuple[str, ...], tuple[Feasibility, ...]]:
+    """``(assumptions, feasibility)`` of ``lego_build_at(layout, c)`` for ``c`` = ``config`` driven at
+    the one manoeuvre ``(speed_mps, steer_deg)`` (its test speed, steer angle and only test case),
+    without making ``c`` or the build: the server's ``POST /analysis`` of a Vehicle body. The
+    caller has checked the manoeuvre (as :class:`~pibrick.core.configuration.TestCase` does);
+    tests/server/test_analysis_fast_path.py compares the notes with the full build's."""
+    # the test case repeats the headline manoeuvre, and a repeat never wins over the first entry
+    # (max and the worst-margin search keep the first of equals): one entry each
+    _, assumptions, checks = _findings(config, layout, [(speed_mps, "test_speed_mps")], [(steer_deg, "steer_deg")], None)
+    return assumptions, checks
 
 
 def _lego_build_reference(config: Configuration, scale_model_speed_mps: float | None = None) -> LegoBuild:
@@ -1193,14 +1227,13 @@ def _check_brick(bricks: list[PlacedModule]) -> list[Feasibility]:
     return [Feasibility("error", "ev3_brick", f"the build has {len(bricks)} ev3_brick modules ({ids}); one is supported", float(len(bricks)), 1.0)]
 
 
-def _check_speed(config: Configuration, u_s: float) -> Feasibility:
-    speeds = [(config.test_speed_mps, "test_speed_mps")] + [
-        (tc.speed_mps, f"test_cases[{i}]") for i, tc in enumerate(config.test_cases)
-    ]
+def _check_speed(speeds: list[tuple[float, str]], drive_gear_ratio: float, u_s: float) -> Feasibility:
+    """The drive-speed check at the fastest of ``speeds`` (the test speed first, whose model speed
+    is ``u_s``)."""
     u_f, where = max(speeds, key=lambda s: s[0])
-    u_model = u_s * u_f / config.test_speed_mps
+    u_model = u_s * u_f / speeds[0][0]
     wheel_rpm = u_model / (math.pi * LEGO_WHEEL_DIAMETER_MM / 1000.0) * 60.0
-    motor_rpm = wheel_rpm * config.drive_gear_ratio
+    motor_rpm = wheel_rpm * drive_gear_ratio
     if motor_rpm <= EV3_LARGE_MOTOR_RUNNING_RPM:
         level, limit, verdict = "ok", EV3_LARGE_MOTOR_RUNNING_RPM, "within"
     elif motor_rpm <= EV3_LARGE_MOTOR_MAX_RPM:
@@ -1210,7 +1243,7 @@ def _check_speed(config: Configuration, u_s: float) -> Feasibility:
     msg = (
         f"the fastest manoeuvre ({where}: {u_f:.2f} m/s = {u_f * 3.6:.0f} km/h full-size) needs {u_model:.3f} m/s on the "
         f"model: {wheel_rpm:.0f} rpm at the {LEGO_WHEEL_DIAMETER_MM:g} mm tyre, {motor_rpm:.0f} rpm at the motor with "
-        f"drive_gear_ratio {config.drive_gear_ratio:g}; {verdict} the EV3 large motor's {EV3_LARGE_MOTOR_RUNNING_RPM:.0f}-170 rpm "
+        f"drive_gear_ratio {drive_gear_ratio:g}; {verdict} the EV3 large motor's {EV3_LARGE_MOTOR_RUNNING_RPM:.0f}-170 rpm "
         f"under load ({EV3_LARGE_MOTOR_MAX_RPM:.0f} rpm max, reference-data.md)"
     )
     if level != "ok":
@@ -1219,9 +1252,11 @@ def _check_speed(config: Configuration, u_s: float) -> Feasibility:
     return Feasibility(level, "drive_speed", msg, motor_rpm, limit)
 
 
-def _check_steer(config: Configuration, placed: tuple[PlacedModule, ...]) -> list[Feasibility]:
+def _check_steer(
+    wanted: list[tuple[float, str]], config: Configuration, placed: tuple[PlacedModule, ...]
+) -> list[Feasibility]:
+    """The steer-angle check of every steered module at the worst of the ``wanted`` angles."""
     lo, hi = _steer_limits_deg()
-    wanted = [(config.steer_deg, "steer_deg")] + [(tc.steer_deg, f"test_cases[{i}].steer_deg") for i, tc in enumerate(config.test_cases)]
     out = []
     for p in placed:
         if not p.spec.steered:

@@ -34,6 +34,7 @@ __all__ = [
     "TestCase",
     "Trailer",
     "Truck",
+    "check_manoeuvre",
 ]
 
 #: Most modules one configuration may hold (the EV3 and its multiplexers cannot drive more).
@@ -440,7 +441,7 @@ class Configuration:
             if not (5.0 <= k <= 60.0):
                 raise InvalidParameter(f"length_scale must lie within 5 to 60 (1:5 to 1:60), got {k:g}", "length_scale", (5, 60))
             object.__setattr__(self, "length_scale", k)
-        u, d, cases = _check_manoeuvre(self.test_speed_mps, self.steer_deg, self.test_cases)
+        u, d, cases = check_manoeuvre(self.test_speed_mps, self.steer_deg, self.test_cases)
         object.__setattr__(self, "test_speed_mps", u)
         object.__setattr__(self, "steer_deg", d)
         object.__setattr__(self, "test_cases", cases)
@@ -517,7 +518,7 @@ class Configuration:
         checking only the three new fields (same checks, order and messages as the constructor):
         every other field was validated when ``self`` was built and is shared unchanged. A sweep
         over speeds and steer angles of one truck validates its truck and modules once."""
-        u, d, cases = _check_manoeuvre(test_speed_mps, steer_deg, test_cases)
+        u, d, cases = check_manoeuvre(test_speed_mps, steer_deg, test_cases)
         new = object.__new__(Configuration)
         for name in _CONFIGURATION_SLOTS:
             object.__setattr__(new, name, getattr(self, name))
@@ -540,10 +541,11 @@ class Configuration:
 _CONFIGURATION_SLOTS = tuple(f.name for f in fields(Configuration))
 
 
-def _check_manoeuvre(
+def check_manoeuvre(
     test_speed_mps: object, steer_deg: object, test_cases: object
 ) -> tuple[float, float, tuple[TestCase, ...]]:
-    """The headline manoeuvre and test cases of a :class:`Configuration`, checked."""
+    """The headline manoeuvre and test cases of a :class:`Configuration`, checked (the checks,
+    order and messages of its constructor and of :meth:`Configuration.with_manoeuvre`)."""
     u = require_positive(test_speed_mps, "test_speed_mps", "m/s")
     if u > 40.0:
         raise InvalidParameter(f"test_speed_mps must be at most 40 m/s, got {u:g} m/s", "test_speed_mps", 40.0)

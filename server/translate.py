@@ -36,7 +36,14 @@ from typing import Any, NamedTuple
 import numpy as np
 from pibrick.core import __version__
 from pibrick.core.analysis import Analysis, AnalysisPair, analyse, analyse_pair, prepare_pair
-from pibrick.core.configuration import Configuration, Module, ModuleKind, TestCase, Truck
+from pibrick.core.configuration import (
+    Configuration,
+    Module,
+    ModuleKind,
+    TestCase,
+    Truck,
+    check_manoeuvre,
+)
 from pibrick.core.errors import InfeasibleBuild, InvalidParameter, PibrickError, with_prefix
 from pibrick.core.estimation import (
     DEFAULT_LEGO_CORNERING_COEFFICIENT_PER_RAD,
@@ -387,13 +394,13 @@ def _lego_scale_model(config: Configuration) -> tuple[Vehicle, list[str]]:
     from pibrick.core.build import lego_build
 
     build = lego_build(config)
-    return build.vehicle, _build_notes(build)
+    return build.vehicle, _build_notes(build.assumptions, build.feasibility)
 
 
-def _build_notes(build: Any) -> list[str]:
+def _build_notes(assumptions: Iterable[str], feasibility: Iterable[Any]) -> list[str]:
     """The assumptions and the feasibility findings (not "ok") of a LEGO build, as analysis notes."""
-    notes = [f"LEGO build: {x}" for x in build.assumptions]
-    notes += [f"LEGO build feasibility {f.level} ({f.code}): {f.message}" for f in build.feasibility if f.level != "ok"]
+    notes = [f"LEGO build: {x}" for x in assumptions]
+    notes += [f"LEGO build feasibility {f.level} ({f.code}): {f.message}" for f in feasibility if f.level != "ok"]
     return notes
 
 
@@ -470,15 +477,17 @@ def _prepared(key: _LayoutKey) -> _Prepared:
 def analyse_request(req: s.AnalysisRequest) -> dict[str, Any]:
     """``POST /api/v1/analysis``: resolve both bodies, build the LEGO model when asked, analyse."""
     if req.scale_model is None:
-        # as vehicle_to_core + vehicle_body_to_configuration + lego_build, the layout part memoised
-        from pibrick.core.build import lego_build_at
+        # as vehicle_to_core + vehicle_body_to_configuration + lego_build at this manoeuvre, the
+        # layout part memoised: the manoeuvre is checked as Configuration.with_manoeuvre checks
+        # it (the same errors), and the build's findings at it are made without the build object
+        from pibrick.core.build import lego_build_findings
 
         prep = _prepared(_LayoutKey(req))
         try:
-            config = prep.config.with_manoeuvre(req.speed_mps, req.steer_deg, (TestCase(req.speed_mps, req.steer_deg),))
+            check_manoeuvre(req.speed_mps, req.steer_deg, (TestCase(req.speed_mps, req.steer_deg),))
         except PibrickError as exc:
             raise _config_error_to_body(exc, "full_size") from None
-        notes = [*prep.notes, *_build_notes(lego_build_at(prep.layout, config))]
+        notes = [*prep.notes, *_build_notes(*lego_build_findings(prep.layout, prep.config, req.speed_mps, req.steer_deg))]
         a = analyse_pair(prep.pair, req.speed_mps, math.radians(req.steer_deg))
         return analysis_to_api(a, notes)
     full, notes = vehicle_to_core(req.full_size, "full_size")
