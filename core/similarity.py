@@ -43,7 +43,7 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import InvalidParameter, require_positive
-from .single_track import state_space
+from .single_track import _readonly, state_space
 from .vehicle import G, Vehicle
 
 __all__ = [
@@ -166,17 +166,12 @@ class SimilarityError:
     @property
     def full_size_phase_deg(self) -> np.ndarray:
         """Phase of ``full_size_response`` in degrees, (-180, 180] (read-only)."""
-        return _read_only(np.angle(self.full_size_response, deg=True))
+        return _readonly(np.angle(self.full_size_response, deg=True))
 
     @property
     def scale_model_phase_deg(self) -> np.ndarray:
         """Phase of ``scale_model_response`` in degrees, (-180, 180] (read-only)."""
-        return _read_only(np.angle(self.scale_model_response, deg=True))
-
-
-def _read_only(a: np.ndarray) -> np.ndarray:
-    a.flags.writeable = False
-    return a
+        return _readonly(np.angle(self.scale_model_response, deg=True))
 
 
 @dataclass(frozen=True, slots=True)
@@ -468,7 +463,7 @@ def _frequency_grid(lo: float, hi: float, n: int) -> tuple[np.ndarray, np.ndarra
     band, as every analysis at the default band uses the same grid)."""
     grid = np.logspace(math.log10(lo), math.log10(hi), n)
     y = grid * grid
-    return _read_only(grid), _read_only(np.stack([np.ones_like(y), y, y * y, y * y * y]))
+    return _readonly(grid), _readonly(np.stack([np.ones_like(y), y, y * y, y * y * y]))
 
 
 def similarity_error_from_state_space(
@@ -508,7 +503,7 @@ def _response_on_grid(c: tuple[float, float, float, float, float], omega_hat: np
     """The complex ``(n0 + n1 j Omega) / (d0 + d1 j Omega - d2 Omega^2)`` on the grid (read-only)."""
     n0, n1, d0, d1, d2 = c
     x = 1j * omega_hat
-    return _read_only((n0 + n1 * x) / (d0 + x * (d1 + d2 * x)))
+    return _readonly((n0 + n1 * x) / (d0 + x * (d1 + d2 * x)))
 
 
 def _similarity_error(
