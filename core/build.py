@@ -57,6 +57,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .analysis import AnalysisPair, prepare_pair
 from .catalogue import (
     FRAME_BEAMS,
     LEGO_WHEEL_DIAMETER_MM,
@@ -80,7 +81,6 @@ from .estimation import (
     mass_properties,
     static_axle_loads,
 )
-from .similarity import _check_pair, _speed_ratio
 from .steering_axle import DEFAULT_LEGO_GEOMETRY, from_iso_steer_rad, reachable_range
 from .vehicle import Axle, Vehicle
 
@@ -106,7 +106,6 @@ __all__ = [
     "default_length_scale",
     "full_size_vehicle",
     "lego_build",
-    "lego_build_at",
     "lego_build_findings",
     "lego_build_layout",
     "port_demand",
@@ -908,7 +907,9 @@ class _Layout:
     brick_checks: tuple[Feasibility, ...]
     port_checks: tuple[Feasibility, ...]
     cog_check: Feasibility
-    speed_ratio: float
+    #: the full-size vehicle and the LEGO model prepared for the analysis (its speed ratio u_s/u_f
+    #: gives the model speed of every manoeuvre)
+    pair: AnalysisPair
 
 
 class _LayoutKey:
@@ -1038,15 +1039,8 @@ def _layout(config: Configuration) -> _Layout:
         brick_checks=tuple(_check_brick(bricks)),
         port_checks=tuple(_check_ports(ports, placed)),
         cog_check=_check_cog(full, lego),
-        speed_ratio=_pair_speed_ratio(full, lego),
+        pair=prepare_pair(full, lego),
     )
-
-
-def _pair_speed_ratio(full: Vehicle, lego: Vehicle) -> float:
-    """``u_s / u_f`` of :func:`~pibrick.core.similarity.scale_model_speed` for the two vehicles
-    of a build (the same checks of the pair first)."""
-    _check_pair(full, lego)
-    return _speed_ratio(full, lego)
 
 
 @lru_cache(maxsize=256)
@@ -1096,7 +1090,7 @@ def lego_build(config: Configuration, scale_model_speed_mps: float | None = None
 
 def lego_build_layout(config: Configuration) -> _Layout:
     """The part of :func:`lego_build` that depends on the layout only (memoised like there);
-    :func:`lego_build_at` completes it at a manoeuvre. A caller that analyses one truck at many
+    :func:`lego_build_findings` gives the build's findings from it at one manoeuvre. A caller that analyses one truck at many
     manoeuvres (the server's ``POST /analysis``) resolves its layout once.
 
     Raises
@@ -1106,14 +1100,6 @@ def lego_build_layout(config: Configuration) -> _Layout:
     """
     _check_build_args(config, None)
     return _layout_memo(_LayoutKey(config))
-
-
-def lego_build_at(layout: _Layout, config: Configuration, scale_model_speed_mps: float | None = None) -> LegoBuild:
-    """``lego_build(config, scale_model_speed_mps)`` from ``layout = lego_build_layout(c)`` of a
-    configuration ``c`` with the same layout as ``config`` (name, truck, modules and length
-    scale; ``config`` may differ in its manoeuvre: speeds, steer angles, test cases)."""
-    _check_build_args(config, scale_model_speed_mps)
-    return _assemble(config, layout, scale_model_speed_mps)
 
 
 def _check_build_args(config: object, scale_model_speed_mps: float | None) -> None:
@@ -1171,7 +1157,7 @@ def _findings(
     u_test = speeds[0][0]
     if scale_model_speed_mps is None:
         # scale_model_speed(lay.full, lay.lego, u) = u * its speed ratio (the pair is checked in _layout)
-        u_s = float(u_test) * lay.speed_ratio
+        u_s = float(u_test) * lay.pair.speed_ratio
         assumptions.append(
             f"scale-model speed {u_s:.3f} m/s for {u_test:.2f} m/s full-size from the Pi_C-matching rule "
             "(physics.md section 6) on the vehicles built here"
@@ -1197,11 +1183,12 @@ def _findings(
 def lego_build_findings(
     layout: _Layout, config: Configuration, speed_mps: float, steer_deg: float
 ) -> tuple[tuple[str, ...], tuple[Feasibility, ...]]:
-    """``(assumptions, feasibility)`` of ``lego_build_at(layout, c)`` for ``c`` = ``config`` driven at
+    """``(assumptions, feasibility)`` of ``lego_build(c)`` for ``c`` = ``config`` driven at
     the one manoeuvre ``(speed_mps, steer_deg)`` (its test speed, steer angle and only test case),
     without making ``c`` or the build: the server's ``POST /analysis`` of a Vehicle body. The
     caller has checked the manoeuvre (as :class:`~pibrick.core.configuration.TestCase` does);
-    tests/server/test_analysis_fast_path.py compares the notes with the full build's."""
+    ``layout`` is :func:`lego_build_layout` of ``config`` (or of a configuration with the same
+    layout); tests/server/test_analysis_fast_path.py compares the notes with the full build's."""
     # the test case repeats the headline manoeuvre, and a repeat never wins over the first entry
     # (max and the worst-margin search keep the first of equals): one entry each
     _, assumptions, checks = _findings(config, layout, [(speed_mps, "test_speed_mps")], [(steer_deg, "steer_deg")], None)

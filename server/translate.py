@@ -35,7 +35,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from pibrick.core import __version__
-from pibrick.core.analysis import Analysis, AnalysisPair, analyse, analyse_pair, prepare_pair
+from pibrick.core.analysis import Analysis, analyse, analyse_pair
 from pibrick.core.configuration import (
     Configuration,
     Module,
@@ -436,14 +436,13 @@ class _Prepared(NamedTuple):
     notes: tuple[str, ...]
     #: the configuration at the first request's manoeuvre (without the EV3 brick when it does not fit)
     config: Configuration
-    layout: Any  # pibrick.core.build._Layout of ``config``
-    pair: AnalysisPair
+    layout: Any  # pibrick.core.build._Layout of ``config`` (its ``pair`` is the prepared analysis pair)
 
 
 @lru_cache(maxsize=256)
 def _prepared(key: _LayoutKey) -> _Prepared:
-    """The full-size vehicle, its configuration, the LEGO build's layout part and the prepared
-    analysis pair of a Vehicle body (at the first request's manoeuvre), memoised by the body's
+    """The full-size vehicle, its configuration and the LEGO build's layout part (with the
+    prepared analysis pair of the two vehicles) of a Vehicle body (at the first request's manoeuvre), memoised by the body's
     values: pure, and errors are not stored (a sweep over speeds and steer angles of one truck
     resolves, validates and builds its layout once; every manoeuvre is analysed afresh). The
     stored key lets go of the request once the layout is resolved."""
@@ -471,7 +470,7 @@ def _prepared(key: _LayoutKey) -> _Prepared:
         f"({_layout_sentence(config)}) from the part catalogue"
         + (f" at length scale {req.length_scale:g}." if req.length_scale else " at the product's default length scale.")
     )
-    return _Prepared(full, tuple(notes), config, layout, prepare_pair(full, layout.lego))
+    return _Prepared(full, tuple(notes), config, layout)
 
 
 def analyse_request(req: s.AnalysisRequest) -> dict[str, Any]:
@@ -488,7 +487,7 @@ def analyse_request(req: s.AnalysisRequest) -> dict[str, Any]:
         except PibrickError as exc:
             raise _config_error_to_body(exc, "full_size") from None
         notes = [*prep.notes, *_build_notes(*lego_build_findings(prep.layout, prep.config, req.speed_mps, req.steer_deg))]
-        a = analyse_pair(prep.pair, req.speed_mps, math.radians(req.steer_deg))
+        a = analyse_pair(prep.layout.pair, req.speed_mps, math.radians(req.steer_deg))
         return analysis_to_api(a, notes)
     full, notes = vehicle_to_core(req.full_size, "full_size")
     scale, scale_notes = vehicle_to_core(req.scale_model, "scale_model", lego=True)
