@@ -21,6 +21,7 @@ from .routers import (
     artefacts,
     configurations,
     health,
+    is_json_media_type,
     optimise,
     pages,
     physics,
@@ -85,9 +86,7 @@ class JsonBodyGuard:
 
     def _content_type_ok(self, headers: dict, upload: tuple | None) -> bool:
         ctype = self._content_type(headers)
-        if upload and ctype in upload[1]:
-            return True
-        return ctype == "application/json" or (ctype.startswith("application/") and ctype.endswith("+json"))
+        return bool(upload and ctype in upload[1]) or is_json_media_type(ctype)
 
     async def _reply_415(self, send: Any, headers: dict, upload: tuple | None) -> None:
         shown = self._content_type(headers) or "none"

@@ -14,7 +14,7 @@ from fastapi import Depends, Request
 from ..settings import Settings
 from ..storage import ConfigurationStore, open_store
 
-__all__ = ["ERROR_RESPONSES", "SettingsDep", "StoreDep", "get_app_settings", "get_store"]
+__all__ = ["ERROR_RESPONSES", "SettingsDep", "StoreDep", "get_app_settings", "get_store", "is_json_media_type"]
 
 _open_lock = threading.Lock()
 
@@ -57,6 +57,15 @@ ERROR_RESPONSES = {
     415: _err("Request body is not application/json"),
     428: _err("If-Match header required"),
 }
+
+
+def is_json_media_type(content_type: str | None) -> bool:
+    """``application/json`` or ``application/*+json`` (what FastAPI parses as JSON), parameters and
+    case ignored."""
+    if not content_type:
+        return False
+    ctype = content_type.split(";", 1)[0].strip().lower()
+    return ctype == "application/json" or (ctype.startswith("application/") and ctype.endswith("+json"))
 
 
 def errors(*codes: int) -> dict:

@@ -30,7 +30,7 @@ from pydantic import BaseModel, ValidationError
 
 from .. import schemas as s
 from .. import translate as t
-from . import errors
+from . import errors, is_json_media_type
 
 __all__ = ["JsonBodyRoute", "router"]
 
@@ -39,14 +39,6 @@ router = APIRouter(prefix="/api/v1", tags=["physics"], responses=errors(413, 415
 
 def _json(data: dict) -> Response:
     return Response(msgspec.json.encode(data), media_type="application/json")
-
-
-def _is_json(content_type: str | None) -> bool:
-    """``application/json`` or ``application/*+json`` (what FastAPI parses as JSON), parameters ignored."""
-    if not content_type:
-        return False
-    ctype = content_type.split(";", 1)[0].strip().lower()
-    return ctype == "application/json" or (ctype.startswith("application/") and ctype.endswith("+json"))
 
 
 class JsonBodyRoute(APIRoute):
@@ -85,7 +77,7 @@ class JsonBodyRoute(APIRoute):
 
         async def handler(request: Request) -> Response:
             body = await request.body()
-            if body and _is_json(request.headers.get("content-type")):
+            if body and is_json_media_type(request.headers.get("content-type")):
                 try:
                     value = model.model_validate_json(body)
                 except ValidationError:
