@@ -432,7 +432,7 @@ class _Prepared(NamedTuple):
     """What the analysis of a Vehicle body with ``scale_model: null`` needs from its layout alone."""
 
     full: Vehicle
-    #: the body's notes, the LEGO-build sentence and the build's layout notes
+    #: the body's notes and the sentence naming the LEGO build of its layout
     notes: tuple[str, ...]
     #: the configuration at the first request's manoeuvre (without the EV3 brick when it does not fit)
     config: Configuration
@@ -441,9 +441,9 @@ class _Prepared(NamedTuple):
 
 @lru_cache(maxsize=256)
 def _prepared(key: _LayoutKey) -> _Prepared:
-    """The full-size vehicle, its configuration and the LEGO build's layout part (with the
-    prepared analysis pair of the two vehicles) of a Vehicle body (at the first request's manoeuvre), memoised by the body's
-    values: pure, and errors are not stored (a sweep over speeds and steer angles of one truck
+    """The full-size vehicle, its configuration (at the first request's manoeuvre) and the LEGO
+    build's layout part (with the prepared analysis pair of the two vehicles) of a Vehicle body,
+    memoised by the body's values: pure, and errors are not stored (a sweep over speeds and steer angles of one truck
     resolves, validates and builds its layout once; every manoeuvre is analysed afresh). The
     stored key lets go of the request once the layout is resolved."""
     from pibrick.core.build import lego_build_layout
