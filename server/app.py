@@ -2,7 +2,8 @@
 
 Wiring only: settings, the store (opened lazily, closed on shutdown), the error handlers of
 :mod:`.errors`, one router per resource, the artefact routes of the renderer registry, and the
-request-body guard :class:`JsonBodyGuard` (size limit and JSON content type).
+request-body guard :class:`JsonBodyGuard` (size limit and JSON content type) with the physics
+endpoints' :class:`~.fastlane.JsonFastLane` inside it.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from fastapi.staticfiles import StaticFiles
 from pibrick.core import __version__
 
 from .errors import install_error_handlers
+from .fastlane import JsonFastLane, replay_body
 from .routers import (
     artefacts,
     configurations,
@@ -147,16 +149,7 @@ class JsonBodyGuard:
         if body and method in _BODY_METHODS and not self._content_type_ok(headers, upload):
             await self._reply_415(send, headers, upload)
             return
-        sent = False
-
-        async def replay() -> dict:
-            nonlocal sent
-            if not sent:
-                sent = True
-                return {"type": "http.request", "body": body, "more_body": False}
-            return await receive()
-
-        await self.app(scope, replay, send)
+        await self.app(scope, replay_body(body, receive), send)
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -218,6 +211,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(artefacts.build_router())
     app.include_router(pages.router)
     app.mount("/static", StaticFiles(packages=[("pibrick.web", "static")]), name="static")
+    # the fast lane inside the guard (add_middleware wraps: the last added is outermost)
+    app.add_middleware(JsonFastLane, routes=physics.fast_lane_routes())
     app.add_middleware(JsonBodyGuard, max_body_bytes=settings.max_body_bytes, upload_routes=report.upload_routes(settings),
                        upload_patterns=runs.upload_patterns(settings))
     return app

@@ -9,83 +9,33 @@ analysis answer) without a second validation against the response model, which s
 documents the shape (the schemathesis test checks it). The Pi-group engine
 (exact fractions, up to 100 quantities) stays a ``def`` handler in the thread pool.
 
-``POST /analysis`` is served by :class:`JsonBodyRoute`: a valid JSON body is parsed straight
-from the bytes by pydantic-core (``model_validate_json``) and handed to the endpoint, without
-FastAPI's ``json.loads`` + dependency solving (about a sixth of the request's server time under
-wrk). Anything that does not validate goes through FastAPI's own handler, so errors (422
-details, 400s) are exactly FastAPI's; the route's OpenAPI entry is FastAPI's too.
+These five answers are also what :class:`pibrick.server.fastlane.JsonFastLane` sends for a valid
+JSON body without going through the router (:func:`fast_lane_routes`, wired in
+``create_app``); the routes here answer everything else (errors, chunked bodies) and define the
+OpenAPI operations.
 """
 
 from __future__ import annotations
 
-import inspect
-from collections.abc import Callable, Coroutine
+from collections.abc import Callable
 from typing import Any
 
 import msgspec
-from fastapi import APIRouter, Request
+from fastapi import APIRouter
 from fastapi.responses import Response
-from fastapi.routing import APIRoute
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel
 
 from .. import schemas as s
 from .. import translate as t
-from . import errors, is_json_media_type
+from . import errors
 
-__all__ = ["JsonBodyRoute", "router"]
+__all__ = ["fast_lane_routes", "router"]
 
 router = APIRouter(prefix="/api/v1", tags=["physics"], responses=errors(413, 415))
 
 
 def _json(data: dict) -> Response:
     return Response(msgspec.json.encode(data), media_type="application/json")
-
-
-class JsonBodyRoute(APIRoute):
-    """An :class:`~fastapi.routing.APIRoute` whose valid JSON body skips FastAPI's body handling.
-
-    For an ``async def`` endpoint whose only parameter is one pydantic-model body (no
-    dependencies, path, query, header or cookie parameters): a non-empty body sent as JSON is
-    validated from its bytes with the model's ``model_validate_json`` (the same model; the
-    fields here are numbers, strings, lists and nested models, for which JSON-mode and
-    Python-mode validation agree; tests/server/test_analysis_fast_path.py compares them) and the
-    endpoint is awaited with it. A body that does not validate, an empty body or another content
-    type is handed to FastAPI's own handler (the body is read once, Starlette keeps it on the
-    request), so every error answer is FastAPI's. A route that does not fit is FastAPI's handler
-    unchanged.
-    """
-
-    def get_route_handler(self) -> Callable[[Request], Coroutine[Any, Any, Response]]:
-        fastapi_handler = super().get_route_handler()
-        d = self.dependant
-        fits = (
-            len(d.body_params) == 1
-            and not (d.dependencies or d.path_params or d.query_params or d.header_params or d.cookie_params)
-            and d.request_param_name is None
-            and d.response_param_name is None
-            and d.background_tasks_param_name is None
-            and self.dependency_overrides_provider is None
-            and isinstance(d.body_params[0].field_info.annotation, type)
-            and issubclass(d.body_params[0].field_info.annotation, BaseModel)
-            and inspect.iscoroutinefunction(self.endpoint)
-        )
-        if not fits:
-            return fastapi_handler
-        model = d.body_params[0].field_info.annotation
-        name = d.body_params[0].name
-        endpoint = self.endpoint
-
-        async def handler(request: Request) -> Response:
-            body = await request.body()
-            if body and is_json_media_type(request.headers.get("content-type")):
-                try:
-                    value = model.model_validate_json(body)
-                except ValidationError:
-                    return await fastapi_handler(request)
-                return await endpoint(**{name: value})
-            return await fastapi_handler(request)
-
-        return handler
 
 
 async def analysis(body: s.AnalysisRequest) -> Response:
@@ -95,7 +45,7 @@ async def analysis(body: s.AnalysisRequest) -> Response:
 
 router.add_api_route(
     "/analysis", analysis, methods=["POST"], response_model=s.AnalysisResponse,
-    summary="Full-size vs. scale-model similarity analysis", route_class_override=JsonBodyRoute,
+    summary="Full-size vs. scale-model similarity analysis",
 )
 
 
@@ -131,3 +81,16 @@ async def steering_angle(body: s.SteeringAngleRequest) -> Response:
 )
 async def actuator_length(body: s.ActuatorLengthRequest) -> Response:
     return _json(t.actuator_length_request(body))
+
+
+def fast_lane_routes() -> dict[str, tuple[type[BaseModel], Callable[[Any], dict]]]:
+    """``path -> (body model, translation function)`` of the endpoints above that answer
+    ``_json(function(body))``, for :class:`pibrick.server.fastlane.JsonFastLane`."""
+    p = router.prefix
+    return {
+        f"{p}/analysis": (s.AnalysisRequest, t.analyse_request),
+        f"{p}/frequency-response": (s.FrequencyResponseRequest, t.frequency_response_request),
+        f"{p}/similarity-scales": (s.SimilarityScalesRequest, t.similarity_scales_request),
+        f"{p}/steering-axle/angle": (s.SteeringAngleRequest, t.steering_angle_request),
+        f"{p}/steering-axle/actuator-length": (s.ActuatorLengthRequest, t.actuator_length_request),
+    }
