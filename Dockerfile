@@ -7,12 +7,13 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1
 
-# WeasyPrint's system libraries (Pango, HarfBuzz, a font) and curl for the health check.
+# WeasyPrint's system libraries (Pango, HarfBuzz, a font), curl for the health check, and a C
+# compiler for the similarity kernel (core/_simkernel.c).
 # scripts/install.sh installs the same libraries itself when they are missing; doing it here keeps
 # the layer cached across source changes.
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends \
-      libpango-1.0-0 libpangoft2-1.0-0 libharfbuzz0b libharfbuzz-subset0 fonts-dejavu-core curl \
+      libpango-1.0-0 libpangoft2-1.0-0 libharfbuzz0b libharfbuzz-subset0 fonts-dejavu-core curl gcc libc6-dev \
  && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /opt/pibrick

@@ -17,6 +17,7 @@ import math
 import statistics
 import time
 
+from pibrick.core import similarity as sim
 from pibrick.core.analysis import analyse, analyse_pair, prepare_pair
 from pibrick.core.vehicle import Vehicle
 
@@ -51,6 +52,17 @@ def main(runs: int = 2000, warmup: int = 300) -> dict[str, float]:
     pair = prepare_pair(FULL, LEGO)
     manoeuvres = [(u, math.radians(d)) for u in (10.0, 15.0, 20.0, 25.0) for d in (1.0, 2.0, 3.0, -2.0)]
     prepared = _samples(lambda i: analyse_pair(pair, *manoeuvres[i % 16]), runs, warmup)
+    # the same, side by side: the frequency scan in C (core/_simkernel.c) and in numpy
+    scans = {}
+    kernel = sim._kernel_scan
+    for name, scan in (("C", kernel), ("numpy", None), ("C again", kernel)):
+        if name != "C" and kernel is None:
+            break
+        sim._kernel_scan = scan
+        try:
+            scans[name] = statistics.median(_samples(lambda i: analyse_pair(pair, *manoeuvres[i % 16]), runs, warmup))
+        finally:
+            sim._kernel_scan = kernel
     verdict = "meets" if median <= TARGET_US else "MISSES"
     print(f"analyse(3-axle 6x2 full size vs 1:20 model, 200-point frequency response), {runs} runs:")
     print(f"  median {median:8.1f} us")
@@ -59,6 +71,12 @@ def main(runs: int = 2000, warmup: int = 300) -> dict[str, float]:
     print(f"  target {TARGET_US:8.1f} us (median) -> {verdict} the target")
     print(f"  analyse_pair of the pair prepared once, 16 manoeuvres cycled: median {statistics.median(prepared):.1f} us, "
           f"min {prepared[0]:.1f} us")
+    if kernel is not None:
+        c_us = 0.5 * (scans["C"] + scans["C again"])
+        print(f"  frequency scan in C vs numpy (analyse_pair medians, side by side): {c_us:.1f} us vs "
+              f"{scans['numpy']:.1f} us -> {scans['numpy'] / c_us:.2f}x")
+    else:
+        print(f"  frequency scan: {sim.FREQUENCY_SCAN}")
     return {"median_us": median, "p90_us": p90, "min_us": samples[0], "target_us": TARGET_US,
             "prepared_median_us": statistics.median(prepared)}
 

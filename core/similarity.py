@@ -46,6 +46,14 @@ from .errors import InvalidParameter, require_positive
 from .single_track import _readonly, state_space
 from .vehicle import G, Vehicle
 
+try:  # the frequency scan in C (core/_simkernel.c, built by the install when a C compiler is there)
+    from ._simkernel import scan as _kernel_scan
+except ImportError:  # pragma: no cover - the numpy form of the same scan
+    _kernel_scan = None
+
+#: Which form computes the similarity error's frequency scan in this install.
+FREQUENCY_SCAN = "compiled C (core/_simkernel.c)" if _kernel_scan is not None else "numpy (core/_simkernel.c not built)"
+
 __all__ = [
     "FroudeSimilarity",
     "PiComparison",
@@ -140,8 +148,8 @@ class SimilarityError:
 
     ``magnitude`` is the largest relative magnitude gap, ``phase_deg`` the largest absolute phase
     gap (degrees); ``*_at`` give the dimensionless frequency ``omega l/u`` where each occurs. The
-    arrays (read-only) hold the overlay for plotting: the complex responses on the grid, their
-    magnitudes, and (computed when asked) their phases in degrees.
+    arrays (read-only, computed when asked from ``response_coefficients``) hold the overlay for
+    plotting: the complex responses on the grid, their magnitudes and their phases in degrees.
     """
 
     magnitude: float
@@ -149,9 +157,17 @@ class SimilarityError:
     magnitude_at: float
     phase_at: float
     dimensionless_frequency: np.ndarray = field(repr=False, compare=False)
-    full_size_magnitude: np.ndarray = field(repr=False, compare=False)
-    scale_model_magnitude: np.ndarray = field(repr=False, compare=False)
     response_coefficients: tuple[tuple[float, ...], tuple[float, ...]] = field(repr=False, compare=False)
+
+    @property
+    def full_size_magnitude(self) -> np.ndarray:
+        """``|r l/u|`` per rad of the full-size vehicle on the grid (read-only)."""
+        return _magnitude_on_grid(self.response_coefficients[0], self.dimensionless_frequency)
+
+    @property
+    def scale_model_magnitude(self) -> np.ndarray:
+        """``|r l/u|`` per rad of the scale model on the grid (read-only)."""
+        return _magnitude_on_grid(self.response_coefficients[1], self.dimensionless_frequency)
 
     @property
     def full_size_response(self) -> np.ndarray:
@@ -506,6 +522,13 @@ def _response_on_grid(c: tuple[float, float, float, float, float], omega_hat: np
     return _readonly((n0 + n1 * x) / (d0 + x * (d1 + d2 * x)))
 
 
+def _magnitude_on_grid(c: tuple[float, float, float, float, float], omega_hat: np.ndarray) -> np.ndarray:
+    """``sqrt(|N|^2 / |D|^2)`` of :func:`_response_on_grid` as real polynomials in ``Omega^2``."""
+    n0, n1, d0, d1, d2 = c
+    y = omega_hat * omega_hat
+    return _readonly(np.sqrt((n0 * n0 + (n1 * n1) * y) / (d0 * d0 + y * ((d1 * d1 - 2.0 * d0 * d2) + (d2 * d2) * y))))
+
+
 def _similarity_error(
     coeffs_f: tuple[float, float, float, float, float, float],
     l_f: float,
@@ -516,20 +539,38 @@ def _similarity_error(
     grid: tuple[np.ndarray, np.ndarray],
 ) -> SimilarityError:
     """The similarity error from the state-space coefficients ``(a11, a12, a21, a22, b1, b2)`` of
-    both vehicles on a grid of :func:`_frequency_grid` (the analysis computes them once).
+    both vehicles on a grid of :func:`_frequency_grid` (the analysis computes them once): the
+    frequency scan of :func:`_scan_numpy`, by the compiled ``_simkernel.scan`` when it is built."""
+    omega_hat = grid[0]
+    cf = _dimensionless_coefficients(coeffs_f, l_f, u_f)
+    cs = _dimensionless_coefficients(coeffs_s, l_s, u_s)
+    if _kernel_scan is not None:
+        rel, i_m, dphi, i_p = _kernel_scan(*cf, *cs, omega_hat, ZERO_GROUP)
+    else:
+        rel, i_m, dphi, i_p = _scan_numpy(cf, cs, grid)
+    return SimilarityError(rel, math.degrees(dphi), float(omega_hat[i_m]), float(omega_hat[i_p]), omega_hat, (cf, cs))
+
+
+def _scan_numpy(
+    cf: tuple[float, float, float, float, float], cs: tuple[float, float, float, float, float],
+    grid: tuple[np.ndarray, np.ndarray],
+) -> tuple[float, int, float, int]:
+    """``(largest relative magnitude gap, its index, largest phase gap in rad, its index)`` of the
+    dimensionless responses ``(n0 + n1 x) / (d0 + d1 x + d2 x^2)``, ``x = j Omega``, on the grid.
 
     Everything on the grid is a real polynomial in ``y = Omega^2`` evaluated by one matrix
     product with the grid's powers ``[1, y, y^2, y^3]``: with ``N(x) = n0 + n1 x`` and
-    ``D(x) = d0 + d1 x + d2 x^2`` (:func:`_dimensionless_coefficients`, ``x = j Omega``),
+    ``D(x) = d0 + d1 x + d2 x^2`` (:func:`_dimensionless_coefficients`),
     ``|N|^2 = n0^2 + n1^2 y``, ``|D|^2 = d0^2 + (d1^2 - 2 d0 d2) y + d2^2 y^2``, and the phase gap
     is the angle of ``G_s conj(G_f)``, i.e. of ``R(j Omega)`` with
     ``R(x) = N_s(x) N_f(-x) D_f(x) D_s(-x)`` (a real polynomial of degree 6: its even terms give
     the real part, its odd terms ``Omega`` times the imaginary part), wrapped to [0, 180] deg by
-    construction. The complex responses for plotting are evaluated when asked.
+    construction. The relative gap is taken against ``max(|G_f|, 1e-12 max |G_f|)``. Indices are
+    numpy's argmax (the first maximum). core/_simkernel.c computes the same in one loop.
     """
     omega_hat, powers = grid
-    cf = nf0, nf1, df0, df1, df2 = _dimensionless_coefficients(coeffs_f, l_f, u_f)
-    cs = ns0, ns1, ds0, ds1, ds2 = _dimensionless_coefficients(coeffs_s, l_s, u_s)
+    nf0, nf1, df0, df1, df2 = cf
+    ns0, ns1, ds0, ds1, ds2 = cs
     # R = P Q with P(x) = N_s(x) N_f(-x), Q(x) = D_f(x) D_s(-x)
     p0, p1, p2 = ns0 * nf0, ns1 * nf0 - ns0 * nf1, -ns1 * nf1
     q0 = df0 * ds0
@@ -547,7 +588,6 @@ def _similarity_error(
     ]) @ powers
     mag = np.divide(e[0:2], e[2:4])
     np.sqrt(mag, out=mag)
-    mag.flags.writeable = False
     mag_f, mag_s = mag
     floor = ZERO_GROUP * float(np.maximum.reduce(mag_f))  # = mag_f.max(), without its wrapper
     rel = np.subtract(mag_s, mag_f)
@@ -558,8 +598,7 @@ def _similarity_error(
     np.abs(dphi, out=dphi)
     i_m = int(rel.argmax())
     i_p = int(dphi.argmax())
-    return SimilarityError(float(rel[i_m]), math.degrees(float(dphi[i_p])), float(omega_hat[i_m]),
-                           float(omega_hat[i_p]), omega_hat, mag_f, mag_s, (cf, cs))
+    return float(rel[i_m]), i_m, float(dphi[i_p]), i_p
 
 
 def _similarity_error_reference(
@@ -587,13 +626,10 @@ def _similarity_error_reference(
     dphi = np.abs(np.angle(g_s * np.conj(g_f), deg=True))  # wrapped to [0, 180]
     i_m = int(np.argmax(rel))
     i_p = int(np.argmax(dphi))
-    arrays = (omega_hat, mag_f, mag_s)
-    for a in arrays:
-        a.flags.writeable = False
     coefficients = tuple(_dimensionless_coefficients(tuple(float(x) for x in (*a_.ravel(), *b_)), ell, u)
                          for (a_, b_), ell, u in ((full_state, l_f, u_f), (scale_state, l_s, u_s)))
-    return SimilarityError(float(rel[i_m]), float(dphi[i_p]), float(omega_hat[i_m]), float(omega_hat[i_p]), *arrays,
-                           coefficients)
+    return SimilarityError(float(rel[i_m]), float(dphi[i_p]), float(omega_hat[i_m]), float(omega_hat[i_p]),
+                           _readonly(omega_hat), coefficients)
 
 
 def similarity_error(

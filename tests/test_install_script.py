@@ -34,6 +34,8 @@ c = preset_configuration("6x2-tag")
 print(pibrick.core.__file__)
 print(sorted(arts))
 print(len(arts["robotc"].render(c)) > 1000)
+from pibrick.core import similarity
+print(similarity.FREQUENCY_SCAN)
 """
     out = subprocess.run([str(py), "-c", probe], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-3000:]
@@ -42,5 +44,6 @@ print(len(arts["robotc"].render(c)) > 1000)
     for name in ("analysis", "portmap", "robotc", "instructions", "model.mpd", "report.pdf"):
         assert name in lines[1]
     assert lines[2] == "True"
+    assert lines[3].startswith("compiled C"), lines[3]  # the similarity kernel is built (gcc is on this machine)
     cli = subprocess.run([str(venv / "bin" / "pibrick"), "presets"], capture_output=True, text=True, timeout=120)
     assert cli.returncode == 0 and "6x2-tag" in cli.stdout

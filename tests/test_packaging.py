@@ -63,5 +63,8 @@ def test_dockerfile_installs_the_system_libraries_install_sh_installs():
     assert line, "install.sh has no apt-get install line"
     packages = line.group(1).split()
     assert "libharfbuzz-subset0" in packages
-    for pkg in packages:
+    # and the C compiler of the similarity kernel (core/_simkernel.c)
+    compiler = re.findall(r"apt-get install -y -qq ([^>]+)>", install)[1].split()
+    assert "gcc" in compiler
+    for pkg in packages + compiler:
         assert pkg in docker, f"Dockerfile does not install {pkg}"

@@ -106,15 +106,21 @@ def test_group_values_equal_the_array_version():
         assert sim._group_values(v, u) == sim._group_values_reference(v, u)
 
 
-def test_similarity_error_equals_the_one_vehicle_at_a_time_version():
+@pytest.mark.parametrize("scan", ["kernel", "numpy"])
+def test_similarity_error_equals_the_one_vehicle_at_a_time_version(scan, monkeypatch):
     # reference: similarity._similarity_error_reference, G_r(j omega) of one vehicle at a time in
     # the textbook closed form, then * l/u; the fast form evaluates |N|^2, |D|^2 and the phase
-    # polynomial R(j Omega) as real polynomials in Omega^2 (one matrix product), so they agree
-    # to rounding: magnitudes to 1e-12 relative, phases to 1e-9 deg (the worst seen over 6,000
-    # random pairs at the default and a 5-decade band: 3e-14 and 7e-13 deg)
+    # polynomial R(j Omega) as real polynomials in Omega^2 (in C, core/_simkernel.c, or by one
+    # numpy matrix product), so they agree to rounding: magnitudes to 1e-12 relative, phases to
+    # 1e-9 deg (the worst seen over 6,000 random pairs at the default and a 5-decade band: 3e-14
+    # and 7e-13 deg)
     from pibrick.core import similarity as sim
     from pibrick.core.single_track import state_space
 
+    if scan == "numpy":
+        monkeypatch.setattr(sim, "_kernel_scan", None)
+    else:
+        assert sim._kernel_scan is not None, "core/_simkernel.c is not built (make setup builds it)"
     rng = random.Random(11)
     for _ in range(400):
         f, s = _random_vehicle(rng), _random_vehicle(rng)
@@ -389,3 +395,41 @@ def test_analysis_of_a_prepared_pair_equals_the_public_similarity_functions():
             assert any(x.startswith(f"Scale-model speed {u_s:.4g} m/s (full size {u_f:.4g} m/s)") for x in a.assumptions)
             assert math.isfinite(a.similarity_error.magnitude)
     assert n_ok > 300 and n_unstable > 10
+
+
+def test_the_compiled_scan_equals_the_numpy_scan_at_the_edges():
+    # the two forms of the similarity error's frequency scan (core/_simkernel.c and
+    # similarity._scan_numpy) on random responses and on the edge cases: identical vehicles
+    # (both gaps 0, first index), a zero numerator constant (|G_f| -> 0 at low frequency, so
+    # the 1e-12 floor of the relative gap binds on a 14-decade band), a one-point-apart pair
+    # of grids (n = 2) and the longest grid; values to 1e-12 relative, the same indices
+    from pibrick.core import similarity as sim
+
+    assert sim._kernel_scan is not None, "core/_simkernel.c is not built (make setup builds it)"
+    rng = random.Random(17)
+
+    def coeffs():
+        return (rng.uniform(-50, 50), rng.uniform(0.1, 20), rng.uniform(0.5, 50), rng.uniform(0.5, 30), rng.uniform(0.2, 5))
+
+    cases = []
+    for _ in range(300):
+        cases.append((coeffs(), coeffs(), rng.choice([(0.01, 10.0), (1e-3, 1e3), (0.5, 0.6)]), rng.choice([2, 200, 1000])))
+    c = coeffs()
+    cases += [(c, c, (0.01, 10.0), 200), ((0.0, *c[1:]), coeffs(), (1e-14, 10.0), 400),
+              ((0.0, *c[1:]), (0.0, *c[1:]), (1e-14, 10.0), 400), (coeffs(), coeffs(), (0.01, 10.0), 100_000)]
+    n_floor = 0
+    for cf, cs, band, n in cases:
+        grid = sim._frequency_grid(*band, n)
+        got = sim._kernel_scan(*cf, *cs, grid[0], sim.ZERO_GROUP)
+        ref = sim._scan_numpy(cf, cs, grid)
+        assert (got[1], got[3]) == (ref[1], ref[3]), (cf, cs, band, n)
+        assert got[0] == pytest.approx(ref[0], rel=1e-12, abs=1e-300)
+        assert got[2] == pytest.approx(ref[2], rel=1e-12, abs=1e-15)
+        mag_f = np.sqrt((cf[0] ** 2 + cf[1] ** 2 * grid[0] ** 2) / np.abs(cf[2] + 1j * grid[0] * (cf[3] + 1j * cf[4] * grid[0])) ** 2)
+        n_floor += bool(mag_f.min() < sim.ZERO_GROUP * mag_f.max())
+    assert n_floor == 2  # the floor case is exercised
+    assert sim._kernel_scan(*cases[300][0], *cases[300][1], sim._frequency_grid(0.01, 10.0, 200)[0], 1e-12) == (0.0, 0, 0.0, 0)
+    with pytest.raises(TypeError, match="float64"):
+        sim._kernel_scan(*cf, *cs, np.arange(3), 1e-12)
+    with pytest.raises(TypeError, match="12 arguments"):
+        sim._kernel_scan(1.0)
