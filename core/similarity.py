@@ -162,12 +162,12 @@ class SimilarityError:
     @property
     def full_size_magnitude(self) -> np.ndarray:
         """``|r l/u|`` per rad of the full-size vehicle on the grid (read-only)."""
-        return _magnitude_on_grid(self.response_coefficients[0], self.dimensionless_frequency)
+        return _readonly(np.abs(self.full_size_response))
 
     @property
     def scale_model_magnitude(self) -> np.ndarray:
         """``|r l/u|`` per rad of the scale model on the grid (read-only)."""
-        return _magnitude_on_grid(self.response_coefficients[1], self.dimensionless_frequency)
+        return _readonly(np.abs(self.scale_model_response))
 
     @property
     def full_size_response(self) -> np.ndarray:
@@ -520,13 +520,6 @@ def _response_on_grid(c: tuple[float, float, float, float, float], omega_hat: np
     n0, n1, d0, d1, d2 = c
     x = 1j * omega_hat
     return _readonly((n0 + n1 * x) / (d0 + x * (d1 + d2 * x)))
-
-
-def _magnitude_on_grid(c: tuple[float, float, float, float, float], omega_hat: np.ndarray) -> np.ndarray:
-    """``sqrt(|N|^2 / |D|^2)`` of :func:`_response_on_grid` as real polynomials in ``Omega^2``."""
-    n0, n1, d0, d1, d2 = c
-    y = omega_hat * omega_hat
-    return _readonly(np.sqrt((n0 * n0 + (n1 * n1) * y) / (d0 * d0 + y * ((d1 * d1 - 2.0 * d0 * d2) + (d2 * d2) * y))))
 
 
 def _similarity_error(

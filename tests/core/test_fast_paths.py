@@ -425,7 +425,7 @@ def test_the_compiled_scan_equals_the_numpy_scan_at_the_edges():
         assert (got[1], got[3]) == (ref[1], ref[3]), (cf, cs, band, n)
         assert got[0] == pytest.approx(ref[0], rel=1e-12, abs=1e-300)
         assert got[2] == pytest.approx(ref[2], rel=1e-12, abs=1e-15)
-        mag_f = np.sqrt((cf[0] ** 2 + cf[1] ** 2 * grid[0] ** 2) / np.abs(cf[2] + 1j * grid[0] * (cf[3] + 1j * cf[4] * grid[0])) ** 2)
+        mag_f = np.abs(sim._response_on_grid(cf, grid[0]))
         n_floor += bool(mag_f.min() < sim.ZERO_GROUP * mag_f.max())
     assert n_floor == 2  # the floor case is exercised
     assert sim._kernel_scan(*cases[300][0], *cases[300][1], sim._frequency_grid(0.01, 10.0, 200)[0], 1e-12) == (0.0, 0, 0.0, 0)
