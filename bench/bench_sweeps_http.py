@@ -6,8 +6,9 @@ The 100 three-axle trucks of ``bench_sweep`` x 100 speeds (3 to 30 m/s) at 1 deg
 1. **HTTP**: one request to a real ``pibrick serve`` process on 127.0.0.1 (a random free port,
    a temporary data folder) over a kept-alive connection of the standard library's
    ``http.client``: from the request being sent (the body encoded beforehand) to the answer's
-   last byte received; median of ``repeats``. The same exchange through httpx (the client's
-   HTTP library) is timed beside it.
+   last byte received; median of ``repeats``. Twice: the binary answer (``Accept:
+   application/msgpack``: raw float64 arrays; the headline figure) and the JSON answer beside it.
+   The same exchanges through httpx (the client's HTTP library) are timed beside them.
 2. **In process**: :func:`pibrick.core.models.sweep.steady_state_sweep` of the same core
    vehicles at the same speeds (packing the vehicles included); median of ``repeats``.
 3. **The service in process**: the server's own work on the request body's bytes (validation,
@@ -17,8 +18,8 @@ The 100 three-axle trucks of ``bench_sweep`` x 100 speeds (3 to 30 m/s) at 1 deg
    numpy arrays (msgspec, nulls to NaN), timed beside, and the whole ``Client.sweep`` call
    (encode the body, httpx, decode).
 
-Evaluations per second of 1 and 2 and their ratio (target: HTTP >= 0.1 of in process); the
-answer must equal the in-process values to 1e-12 relative (NaN exactly where they are NaN).
+Evaluations per second of 1 and 2 and their ratio (target: HTTP >= 0.1 of in process); both
+answers must equal the in-process values to 1e-12 relative (NaN exactly where they are NaN).
 The machine's two cores are shared by the server, the benchmark and whatever else runs: on a
 loaded machine the medians move by a factor of two between runs.
 """
@@ -36,11 +37,11 @@ import httpx
 import msgspec
 import numpy as np
 from pibrick.client import Client
-from pibrick.client.client import decode_sweep
+from pibrick.client.client import decode_sweep, decode_sweep_msgpack
 from pibrick.core.models.sweep import steady_state_sweep
 from pibrick.server.devserver import ServerProcess
 from pibrick.server.schemas.sweeps import SweepRequest
-from pibrick.server.services.sweeps import encode_sweep, sweep_request
+from pibrick.server.services.sweeps import encode_sweep, encode_sweep_msgpack, sweep_request
 
 from .bench_sweep import _configurations
 
@@ -95,64 +96,82 @@ def main(repeats: int = 30) -> dict[str, float]:
     steady_state_sweep(vehicles, speeds, steer_rad)  # warm-up
     t_local = _median_s(lambda: steady_state_sweep(vehicles, speeds, steer_rad), repeats)
     local = steady_state_sweep(vehicles, speeds, steer_rad)
-    t_service = _median_s(lambda: encode_sweep(sweep_request(SweepRequest.model_validate_json(payload))), repeats)
+    t_service = {
+        "msgpack": _median_s(lambda: encode_sweep_msgpack(sweep_request(SweepRequest.model_validate_json(payload))),
+                             repeats),
+        "json": _median_s(lambda: encode_sweep(sweep_request(SweepRequest.model_validate_json(payload))), repeats),
+    }
+    accept = {"msgpack": "application/msgpack", "json": "application/json"}
+    t_http: dict[str, float] = {}
+    t_httpx: dict[str, float] = {}
+    answers: dict[str, bytes] = {}
 
     with tempfile.TemporaryDirectory(prefix="pibrick-bench-sweeps-") as tmp:
         srv = ServerProcess(Path(tmp) / "data", env={"PIBRICK_SCENE": "0"},
                             args=("--no-access-log", "--log-level", "warning"), timeout_s=60).start()
         try:
-            headers = {"Content-Type": "application/json"}
             conn = http.client.HTTPConnection("127.0.0.1", srv.port, timeout=60)
-            answer = b""
+            for kind, media in accept.items():
+                headers = {"Content-Type": "application/json", "Accept": media}
 
-            def request() -> None:
-                nonlocal answer
-                conn.request("POST", "/api/v1/sweeps", body=payload, headers=headers)
-                r = conn.getresponse()
-                answer = r.read()  # in full
-                if r.status != 200:
-                    raise RuntimeError(f"POST /api/v1/sweeps -> {r.status}: {answer[:300]!r}")
+                def request(headers=headers, kind=kind, media=media) -> None:
+                    conn.request("POST", "/api/v1/sweeps", body=payload, headers=headers)
+                    r = conn.getresponse()
+                    answers[kind] = r.read()  # in full
+                    if r.status != 200 or r.getheader("content-type") != media:
+                        raise RuntimeError(f"POST /api/v1/sweeps -> {r.status} {r.getheader('content-type')}: "
+                                           f"{answers[kind][:300]!r}")
 
-            for _ in range(3):  # warm-up (connection, first-call imports)
-                request()
-            t_http = _median_s(request, repeats)
+                for _ in range(3):  # warm-up (connection, first-call imports)
+                    request()
+                t_http[kind] = _median_s(request, repeats)
             conn.close()
             with httpx.Client(base_url=srv.url, timeout=60) as hx:
-                hx.post("/api/v1/sweeps", content=payload, headers=headers).raise_for_status()
-                t_httpx = _median_s(lambda: hx.post("/api/v1/sweeps", content=payload, headers=headers).content,
-                                    repeats)
-            t_decode = _median_s(lambda: decode_sweep(answer), repeats)
+                for kind, media in accept.items():
+                    headers = {"Content-Type": "application/json", "Accept": media}
+                    hx.post("/api/v1/sweeps", content=payload, headers=headers).raise_for_status()
+                    t_httpx[kind] = _median_s(
+                        lambda h=headers: hx.post("/api/v1/sweeps", content=payload, headers=h).content, repeats)
+            t_decode = {"msgpack": _median_s(lambda: decode_sweep_msgpack(answers["msgpack"]), repeats),
+                        "json": _median_s(lambda: decode_sweep(answers["json"]), repeats)}
             with Client(srv.url, timeout=60) as api:
                 api.sweep(bodies, speeds, STEER_DEG)
                 t_client = _median_s(lambda: api.sweep(bodies, speeds, STEER_DEG), repeats)
-                remote = api.sweep(bodies, speeds, STEER_DEG)
+                remote = {"msgpack": api.sweep(bodies, speeds, STEER_DEG),
+                          "json": api.sweep(bodies, speeds, STEER_DEG, binary=False)}
         finally:
             srv.stop()
 
-    agree = max(_max_rel_diff(getattr(remote, f), getattr(local, f)) for f in _FIELDS)
-    agree = max(agree, _max_rel_diff(remote.speeds_mps, local.speeds_mps))
-    rate_http = n_eval / t_http
+    agree = 0.0
+    for res in remote.values():
+        agree = max(agree, *(_max_rel_diff(getattr(res, f), getattr(local, f)) for f in _FIELDS),
+                    _max_rel_diff(res.speeds_mps, local.speeds_mps))
     rate_local = n_eval / t_local
+    rate_http = n_eval / t_http["msgpack"]
     ratio = rate_http / rate_local
     unstable = int((~local.stable).sum())
     print(f"sweep {len(vehicles)} vehicles x {N_SPEED} speeds = {n_eval} points ({unstable} without a steady state), "
-          f"request {len(payload) / 1024:.0f} KiB, answer {len(answer) / 1024:.0f} KiB:")
-    print(f"  HTTP POST /api/v1/sweeps:     {t_http * 1e3:8.2f} ms (median of {repeats}, sent to received in full, "
-          f"http.client) -> {rate_http:12,.0f} evaluations/s")
-    print(f"  the same through httpx:       {t_httpx * 1e3:8.2f} ms -> {n_eval / t_httpx:12,.0f} evaluations/s "
-          f"(ratio to in process {n_eval / t_httpx / rate_local:.3f})")
-    print(f"  in-process steady_state_sweep:{t_local * 1e3:8.2f} ms (median of {repeats}) "
+          f"request {len(payload) / 1024:.0f} KiB, answer {len(answers['msgpack']) / 1024:.0f} KiB binary, "
+          f"{len(answers['json']) / 1024:.0f} KiB JSON:")
+    print(f"  in-process steady_state_sweep:  {t_local * 1e3:7.2f} ms (median of {repeats}) "
           f"-> {rate_local:12,.0f} evaluations/s")
-    print(f"  the service in process (body bytes -> answer bytes, no HTTP): {t_service * 1e3:6.2f} ms")
-    print(f"  ratio HTTP / in process: {ratio:.3f} (target >= {TARGET_RATIO:g}: "
-          f"{'met' if ratio >= TARGET_RATIO else 'MISSED'})")
-    print(f"  client decode (msgspec -> numpy): {t_decode * 1e3:6.2f} ms; whole Client.sweep call "
-          f"(encode, HTTP, decode): {t_client * 1e3:6.2f} ms")
-    print(f"  largest relative difference HTTP vs in process: {agree:.1e} "
+    for kind, label in (("msgpack", "binary (msgpack)"), ("json", "JSON")):
+        print(f"  HTTP POST /api/v1/sweeps, {label + ' answer:':24s} {t_http[kind] * 1e3:7.2f} ms (median of {repeats}, "
+              f"sent to received in full, http.client) -> {n_eval / t_http[kind]:12,.0f} evaluations/s, "
+              f"ratio to in process {t_local / t_http[kind]:.3f}")
+        print(f"      the same through httpx: {t_httpx[kind] * 1e3:7.2f} ms; the service in process (body bytes -> "
+              f"answer bytes, no HTTP): {t_service[kind] * 1e3:6.2f} ms; client decode: {t_decode[kind] * 1e3:6.3f} ms")
+    print(f"  ratio HTTP (binary answer) / in process: {ratio:.3f} (target >= {TARGET_RATIO:g}: "
+          f"{'met' if ratio >= TARGET_RATIO else 'MISSED'}); JSON answer {t_local / t_http['json']:.3f}")
+    print(f"  whole Client.sweep call (encode, httpx, decode; binary): {t_client * 1e3:6.2f} ms")
+    print(f"  largest relative difference HTTP (both answers) vs in process: {agree:.1e} "
           f"({'ok' if agree <= 1e-12 else 'OVER 1e-12'})")
     return {
-        "t_http_s": t_http, "t_httpx_s": t_httpx, "t_local_s": t_local, "t_service_s": t_service, "t_decode_s": t_decode, "t_client_s": t_client,
-        "rate_http": rate_http, "rate_local": rate_local, "ratio": ratio, "max_rel_diff": agree,
+        "t_http_s": t_http["msgpack"], "t_http_json_s": t_http["json"], "t_httpx_s": t_httpx["msgpack"],
+        "t_httpx_json_s": t_httpx["json"], "t_local_s": t_local, "t_service_s": t_service["msgpack"],
+        "t_service_json_s": t_service["json"], "t_decode_s": t_decode["msgpack"], "t_decode_json_s": t_decode["json"],
+        "t_client_s": t_client, "rate_http": rate_http, "rate_local": rate_local, "ratio": ratio,
+        "ratio_json": t_local / t_http["json"], "max_rel_diff": agree,
     }
 
 

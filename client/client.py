@@ -66,6 +66,24 @@ class _SweepAnswer(msgspec.Struct):
 _decode_sweep = msgspec.json.Decoder(_SweepAnswer).decode
 
 
+class _BinarySweepAnswer(msgspec.Struct):
+    format: str
+    n_vehicles: int
+    n_speeds: int
+    dtype: str
+    speeds_mps: bytes
+    yaw_rate_rad_s: bytes
+    sideslip_rad: bytes
+    lateral_acceleration_mps2: bytes
+    turning_radius_m: bytes
+
+
+_decode_binary_sweep = msgspec.msgpack.Decoder(_BinarySweepAnswer).decode
+
+#: What :meth:`Client.sweep` asks for: the binary answer (raw float64 arrays).
+MSGPACK_MEDIA_TYPE = "application/msgpack"
+
+
 def _enc_hook(obj: Any) -> Any:
     if isinstance(obj, (np.generic, np.ndarray)):
         return obj.tolist()
@@ -73,6 +91,27 @@ def _enc_hook(obj: Any) -> Any:
 
 
 _encode = msgspec.json.Encoder(enc_hook=_enc_hook).encode
+
+
+def decode_sweep_msgpack(content: bytes) -> SweepResult:
+    """A :class:`SweepResult` from the binary (``application/msgpack``) answer of ``POST
+    /api/v1/sweeps``: msgspec reads the map, each array is a read-only ``np.frombuffer`` view of
+    its bytes (no copy, no per-number work)."""
+    ans = _decode_binary_sweep(content)
+    if ans.format != "pibrick-sweep/1" or ans.dtype != "<f8":
+        raise ValueError(f"unknown sweep answer format {ans.format!r} with dtype {ans.dtype!r}")
+    shape = (ans.n_vehicles, ans.n_speeds)
+
+    def grid(raw: bytes) -> np.ndarray:
+        return np.frombuffer(raw, dtype="<f8").reshape(shape)
+
+    return SweepResult(
+        speeds_mps=np.frombuffer(ans.speeds_mps, dtype="<f8"),
+        yaw_rate_rad_s=grid(ans.yaw_rate_rad_s),
+        sideslip_rad=grid(ans.sideslip_rad),
+        lateral_acceleration_mps2=grid(ans.lateral_acceleration_mps2),
+        turning_radius_m=grid(ans.turning_radius_m),
+    )
 
 
 def decode_sweep(content: bytes) -> SweepResult:
@@ -252,20 +291,31 @@ class Client:
         return self._json("POST", "/api/v1/steering-axle/actuator-length", json=body)
 
     def sweep(
-        self, vehicles: Sequence[Mapping[str, Any]], speeds_mps: Sequence[float] | np.ndarray, steer_deg: float
+        self,
+        vehicles: Sequence[Mapping[str, Any]],
+        speeds_mps: Sequence[float] | np.ndarray,
+        steer_deg: float,
+        *,
+        binary: bool = True,
     ) -> SweepResult:
         """``POST /api/v1/sweeps``: the steady state of every vehicle at every speed.
 
         ``vehicles`` are Vehicle bodies (1 to 1000), ``speeds_mps`` 1 to 1000 speeds (at most
         250,000 points in all). Returns a :class:`SweepResult` with 2-D arrays
-        ``[vehicle, speed]``, NaN where the server answers null (no steady state).
+        ``[vehicle, speed]``, NaN where the server answers null (no steady state). The answer
+        travels as raw float64 arrays (``Accept: application/msgpack``; ``binary=False`` asks for
+        the JSON answer, the same numbers).
         """
         body = _encode({
             "vehicles": [dict(v) for v in vehicles],
             "speeds_mps": np.asarray(speeds_mps, dtype=float).tolist(),
             "steer_deg": float(steer_deg),
         })
-        r = self._request("POST", "/api/v1/sweeps", content=body, headers={"Content-Type": "application/json"})
+        headers = {"Content-Type": "application/json",
+                   "Accept": MSGPACK_MEDIA_TYPE if binary else "application/json"}
+        r = self._request("POST", "/api/v1/sweeps", content=body, headers=headers)
+        if r.headers.get("content-type", "").split(";")[0].strip() == MSGPACK_MEDIA_TYPE:
+            return decode_sweep_msgpack(r.content)
         return decode_sweep(r.content)
 
     # -- presets and configurations ------------------------------------------------------------

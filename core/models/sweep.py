@@ -29,9 +29,17 @@ import numpy as np
 from pibrick.core._checks import MAX_POINTS
 from pibrick.core.errors import InvalidParameter
 from pibrick.core.models.single_track import _steer
-from pibrick.core.models.vehicle import Vehicle
+from pibrick.core.models.vehicle import MIN_AXLE_SPACING_M, Vehicle
 
-__all__ = ["MAX_SWEEP_POINTS", "PackedVehicles", "SteadyStateSweep", "pack_vehicles", "steady_state_sweep"]
+__all__ = [
+    "MAX_SWEEP_POINTS",
+    "PackedVehicles",
+    "SteadyStateSweep",
+    "pack_parameters",
+    "pack_vehicles",
+    "parameter_faults",
+    "steady_state_sweep",
+]
 
 #: Most points (vehicles x speeds) of one sweep: each result array is then at most 2 MB.
 MAX_SWEEP_POINTS = 250_000
@@ -96,6 +104,87 @@ def pack_vehicles(vehicles: Sequence[Vehicle]) -> PackedVehicles:
     m = np.array([v.mass_kg for v in vs], dtype=float)
     iz = np.array([v.yaw_inertia_kgm2 for v in vs], dtype=float)
     return PackedVehicles(*(_readonly(a) for a in (x, c, k, m, iz, counts)))
+
+
+def _parameter_arrays(
+    mass_kg: object, yaw_inertia_kgm2: object, cog_station_m: object, station_m: object,
+    cornering_stiffness: object, steer_ratios: object, relaxation_length_m: object, n_axles: object,
+) -> tuple[np.ndarray, ...]:
+    m, iz, s_cg = (np.asarray(a, dtype=float) for a in (mass_kg, yaw_inertia_kgm2, cog_station_m))
+    s, c, k, sigma = (np.asarray(a, dtype=float) for a in (station_m, cornering_stiffness, steer_ratios,
+                                                          relaxation_length_m))
+    na = np.asarray(n_axles, dtype=np.int64)
+    n = m.shape[0] if m.ndim == 1 else -1
+    if n < 1 or any(a.shape != (n,) for a in (iz, s_cg, na)) or s.ndim != 2 or s.shape[0] != n \
+            or any(a.shape != s.shape for a in (c, k, sigma)):
+        raise InvalidParameter(
+            "vehicles: the parameter arrays must be (n,) per vehicle and (n, n_axles_max) per axle, n >= 1",
+            "vehicles",
+        )
+    if s.shape[1] < 2 or bool(np.any((na < 2) | (na > s.shape[1]))):
+        raise InvalidParameter("n_axles: every vehicle needs 2 to n_axles_max axles", "n_axles", 2)
+    return m, iz, s_cg, s, c, k, sigma, na
+
+
+def parameter_faults(
+    mass_kg: object, yaw_inertia_kgm2: object, cog_station_m: object, station_m: object,
+    cornering_stiffness: object, steer_ratios: object, relaxation_length_m: object, n_axles: object,
+) -> np.ndarray:
+    """Which rows of vehicle parameters :class:`Vehicle` would refuse, vectorised (bool, shape
+    ``(n,)``; True = refused).
+
+    Row ``i`` describes one vehicle: ``mass_kg[i]``, ``yaw_inertia_kgm2[i]``, ``cog_station_m[i]``,
+    and its ``n_axles[i]`` axles in the first columns of the ``(n, n_axles_max)`` arrays
+    ``station_m``, ``cornering_stiffness``, ``steer_ratios`` and ``relaxation_length_m`` (the
+    columns behind are ignored). The rules are those of :class:`Vehicle` and :class:`Axle`: finite
+    positive mass, inertia and stiffnesses, finite stations and ``|k_i| <= 10``, ``0 <= sigma_i
+    <= 100``, the first axle at station 0 with steer ratio 1, each axle at least
+    :data:`~pibrick.core.models.vehicle.MIN_AXLE_SPACING_M` behind the one before, and the CoG
+    between the first and the last axle. A refused row carries no message: build it as a
+    :class:`Vehicle` to get the field and the limit.
+    """
+    m, iz, s_cg, s, c, k, sigma, na = _parameter_arrays(
+        mass_kg, yaw_inertia_kgm2, cog_station_m, station_m, cornering_stiffness, steer_ratios,
+        relaxation_length_m, n_axles)
+    used = np.arange(s.shape[1])[None, :] < na[:, None]
+    with np.errstate(invalid="ignore"):
+        axle_ok = (np.isfinite(s) & np.isfinite(c) & (c > 0.0) & np.isfinite(k) & (np.abs(k) <= 10.0)
+                   & np.isfinite(sigma) & (sigma >= 0.0) & (sigma <= 100.0))
+        gap_ok = np.ones_like(used)
+        gap_ok[:, 1:] = (s[:, 1:] - s[:, :-1]) >= MIN_AXLE_SPACING_M
+        last = s[np.arange(s.shape[0]), na - 1]
+        row_ok = (np.isfinite(m) & (m > 0.0) & np.isfinite(iz) & (iz > 0.0) & np.isfinite(s_cg)
+                  & (s[:, 0] == 0.0) & (k[:, 0] == 1.0) & (s_cg >= 0.0) & (s_cg <= last))
+    return ~(row_ok & np.all(~used | (axle_ok & gap_ok), axis=1))
+
+
+def pack_parameters(
+    mass_kg: object, yaw_inertia_kgm2: object, cog_station_m: object, station_m: object,
+    cornering_stiffness: object, steer_ratios: object, relaxation_length_m: object, n_axles: object,
+) -> PackedVehicles:
+    """:class:`PackedVehicles` straight from parameter arrays (laid out as for
+    :func:`parameter_faults`), without a :class:`Vehicle` per row: the same arrays as
+    :func:`pack_vehicles` of the Vehicles built from those rows (``x_i = s_cg - s_i`` is the same
+    float subtraction), so a sweep of either is the same to the last bit.
+
+    Raises
+    ------
+    InvalidParameter
+        A row that :class:`Vehicle` would refuse (field ``vehicles[i]``, the first such row; build
+        that row as a Vehicle for the field and the limit), or arrays of the wrong shapes.
+    """
+    m, iz, s_cg, s, c, k, _sigma, na = _parameter_arrays(
+        mass_kg, yaw_inertia_kgm2, cog_station_m, station_m, cornering_stiffness, steer_ratios,
+        relaxation_length_m, n_axles)
+    bad = np.flatnonzero(parameter_faults(m, iz, s_cg, s, c, k, _sigma, na))
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidParameter(f"vehicles[{i}] is not a valid vehicle (build it as a Vehicle for the field at fault)",
+                               f"vehicles[{i}]")
+    used = np.arange(s.shape[1])[None, :] < na[:, None]
+    x = np.where(used, s_cg[:, None] - s, 0.0)
+    return PackedVehicles(*(_readonly(a) for a in (
+        x, np.where(used, c, 0.0), np.where(used, k, 0.0), m.copy(), iz.copy(), na.copy())))
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pibrick.core.errors import InvalidParameter, require_finite, require_positive
 
-__all__ = ["Axle", "G", "RollParameters", "Vehicle"]
+__all__ = ["MIN_AXLE_SPACING_M", "Axle", "G", "RollParameters", "Vehicle"]
 
 #: Standard gravity, m/s^2 (docs/physics.md section 5 uses g = 9.81 m/s^2).
 G = 9.81
@@ -25,7 +25,7 @@ G = 9.81
 #: Smallest spacing accepted between two axles of one vehicle, m. Below this the single-track
 #: model's axle placement Pi groups are degenerate; module-width checks for the LEGO build are
 #: stricter and live in the configuration.
-_MIN_AXLE_SPACING_M = 1e-3
+MIN_AXLE_SPACING_M = 1e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -180,13 +180,13 @@ class Vehicle:
             )
         for i in range(1, len(axles)):
             gap = axles[i].station_m - axles[i - 1].station_m
-            if gap < _MIN_AXLE_SPACING_M:
+            if gap < MIN_AXLE_SPACING_M:
                 raise InvalidParameter(
                     f"axles[{i}].station_m {axles[i].station_m:g} m must lie at least "
-                    f"{_MIN_AXLE_SPACING_M * 1000:g} mm behind axles[{i - 1}] at {axles[i - 1].station_m:g} m "
+                    f"{MIN_AXLE_SPACING_M * 1000:g} mm behind axles[{i - 1}] at {axles[i - 1].station_m:g} m "
                     f"(axles are listed front to rear)",
                     f"axles[{i}].station_m",
-                    axles[i - 1].station_m + _MIN_AXLE_SPACING_M,
+                    axles[i - 1].station_m + MIN_AXLE_SPACING_M,
                 )
         last = axles[-1].station_m
         if not (0.0 <= s_cg <= last):

@@ -13,7 +13,15 @@ from fastapi.routing import APIRoute
 from pibrick.server.api import errors
 from pibrick.server.schemas import ErrorResponse
 from pibrick.server.schemas.sweeps import SweepRequest, SweepResponse
-from pibrick.server.services.sweeps import MAX_POINTS, TooManyPoints, encode_sweep, sweep_request
+from pibrick.server.services.sweeps import (
+    MAX_POINTS,
+    MSGPACK_MEDIA_TYPE,
+    TooManyPoints,
+    encode_sweep,
+    encode_sweep_msgpack,
+    sweep_request,
+    wants_msgpack,
+)
 from pibrick.server.settings import Settings
 from pydantic import ValidationError
 
@@ -43,18 +51,21 @@ def upload_patterns(settings: Settings) -> list[tuple[re.Pattern[str], tuple[int
 INLINE_POINTS = 20_000
 
 
-def _answer_now(req: SweepRequest) -> Response:
+def _answer_now(req: SweepRequest, binary: bool) -> Response:
     try:
         sw = sweep_request(req)
     except TooManyPoints as exc:
         raise HTTPException(413, str(exc)) from None
-    return Response(encode_sweep(sw), media_type="application/json")
+    if binary:
+        return Response(encode_sweep_msgpack(sw), media_type=MSGPACK_MEDIA_TYPE, headers={"Vary": "Accept"})
+    return Response(encode_sweep(sw), media_type="application/json", headers={"Vary": "Accept"})
 
 
-async def _answer(req: SweepRequest) -> Response:
+async def _answer(req: SweepRequest, request: Request) -> Response:
+    binary = wants_msgpack(request.headers.get("accept"))
     if len(req.vehicles) * len(req.speeds_mps) <= INLINE_POINTS:
-        return _answer_now(req)
-    return await run_in_threadpool(_answer_now, req)
+        return _answer_now(req, binary)
+    return await run_in_threadpool(_answer_now, req, binary)
 
 
 class _SweepRoute(APIRoute):
@@ -73,7 +84,7 @@ class _SweepRoute(APIRoute):
                 req = SweepRequest.model_validate_json(body)
             except ValidationError:
                 return await default(request)
-            return await _answer(req)
+            return await _answer(req, request)
 
         return handler
 
@@ -93,10 +104,25 @@ router = APIRouter(
 )
 
 
-@router.post("/sweeps", response_model=SweepResponse, summary="Steady states of many vehicles at many speeds")
-async def sweeps(body: SweepRequest) -> Response:
+_BINARY_DESCRIPTION = (
+    "JSON by default; with `Accept: application/msgpack`: one MessagePack map whose arrays are raw "
+    "little-endian float64 bytes (`format` \"pibrick-sweep/1\", `n_vehicles`, `n_speeds`, `dtype` \"<f8\", "
+    "`speeds_mps`, and `yaw_rate_rad_s`, `sideslip_rad`, `lateral_acceleration_mps2`, `turning_radius_m` "
+    "row-major [vehicle, speed]; NaN where the JSON answer has null)"
+)
+
+
+@router.post(
+    "/sweeps",
+    response_model=SweepResponse,
+    summary="Steady states of many vehicles at many speeds",
+    responses={200: {"content": {MSGPACK_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}}},
+                     "description": _BINARY_DESCRIPTION}},
+)
+async def sweeps(body: SweepRequest, request: Request) -> Response:
     """The linear single-track steady state (``full_size.steady_state`` of ``/analysis``) of every
-    vehicle at every speed, at one first-axle steer angle; null where a point has none."""
-    return await _answer(body)
+    vehicle at every speed, at one first-axle steer angle; null where a point has none. The
+    answer is JSON, or binary arrays with ``Accept: application/msgpack``."""
+    return await _answer(body, request)
 
 

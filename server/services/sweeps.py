@@ -29,7 +29,15 @@ from typing import Any, TextIO
 
 import msgspec
 import numpy as np
-from pibrick.core.models.sweep import MAX_SWEEP_POINTS, SteadyStateSweep, steady_state_sweep
+from pibrick.core.models.sweep import (
+    MAX_SWEEP_POINTS,
+    PackedVehicles,
+    SteadyStateSweep,
+    pack_parameters,
+    parameter_faults,
+    steady_state_sweep,
+)
+from pibrick.server.schemas.physics import VehicleIn
 from pibrick.server.schemas.sweeps import MAX_SPEEDS, MAX_VEHICLES, SweepRequest
 from pibrick.server.services.physics import vehicle_to_core
 from pydantic import ValidationError
@@ -37,31 +45,25 @@ from pydantic import ValidationError
 __all__ = [
     "CSV_COLUMNS",
     "MAX_POINTS",
+    "MSGPACK_MEDIA_TYPE",
+    "RESULT_FIELDS",
     "SweepFileError",
     "TooManyPoints",
     "check_points",
     "encode_sweep",
+    "encode_sweep_msgpack",
     "load_vehicle_bodies",
     "parse_speeds",
+    "resolve_vehicles",
     "run_sweep",
     "sweep_request",
+    "wants_msgpack",
     "write_csv",
     "write_csv_header",
 ]
 
 #: Most points (vehicles x speeds) of one request.
 MAX_POINTS = MAX_SWEEP_POINTS
-
-
-
-
-# -- models ----------------------------------------------------------------------------------
-
-
-
-
-
-
 
 
 # -- service ---------------------------------------------------------------------------------
@@ -92,45 +94,131 @@ def sweep_request(req: SweepRequest) -> SteadyStateSweep:
         A vehicle the core refuses, field ``vehicles[i]....`` (answered 422).
     """
     check_points(len(req.vehicles), len(req.speeds_mps))
-    vehicles = [vehicle_to_core(v, f"vehicles[{i}]")[0] for i, v in enumerate(req.vehicles)]
-    return steady_state_sweep(vehicles, np.asarray(req.speeds_mps, dtype=float), math.radians(req.steer_deg))
+    return steady_state_sweep(resolve_vehicles(req.vehicles), np.asarray(req.speeds_mps, dtype=float),
+                              math.radians(req.steer_deg))
+
+
+def _complete(v: VehicleIn) -> bool:
+    """A body that needs no estimate (inertia and every stiffness given, no named tyre type)."""
+    return (v.yaw_inertia_kgm2 is not None and (v.tyre is None or v.tyre == "linear")
+            and all(a.cornering_stiffness_n_per_rad is not None for a in v.axles))
+
+
+def resolve_vehicles(bodies: Sequence[VehicleIn]) -> PackedVehicles:
+    """The packed core vehicles of Vehicle bodies, as ``vehicle_to_core`` of each (path
+    ``vehicles[i]``) and :func:`~pibrick.core.models.sweep.pack_vehicles` would give them, without
+    building a :class:`~pibrick.core.models.vehicle.Vehicle` per complete body.
+
+    A body whose values are all given (:func:`_complete`) goes into the parameter arrays as it is;
+    :func:`~pibrick.core.models.sweep.parameter_faults` checks those rows with the Vehicle rules in
+    one vectorised pass. Every other body (one with a value to estimate), and every row the check
+    refuses, goes through ``vehicle_to_core``, in the order of the request: the first body at fault
+    raises its error naming ``vehicles[i]...``, exactly as resolving the bodies one by one would.
+
+    Raises
+    ------
+    PibrickError
+        The first vehicle the core refuses or cannot estimate (field ``vehicles[i]....``).
+    """
+    n = len(bodies)
+    width = max(len(v.axles) for v in bodies)
+    mass, inertia, cog = np.zeros(n), np.ones(n), np.zeros(n)
+    n_axles = np.full(n, 2, dtype=np.int64)
+    stations, stiff, steer, sigma = (np.zeros((n, width)) for _ in range(4))
+    steer[:, 0] = 1.0
+    stations[:, 1:] = np.arange(1, width)  # rows filled below; slow rows keep a valid filler
+    slow = []
+    for i, v in enumerate(bodies):
+        if not _complete(v):
+            slow.append(i)
+            continue
+        mass[i], inertia[i], cog[i], n_axles[i] = v.mass_kg, v.yaw_inertia_kgm2, v.cog_station_m, len(v.axles)
+        for j, a in enumerate(v.axles):
+            stations[i, j], stiff[i, j], steer[i, j] = a.station_m, a.cornering_stiffness_n_per_rad, a.steer_ratio
+            sigma[i, j] = 0.0 if a.relaxation_length_m is None else a.relaxation_length_m
+        stiff[i, len(v.axles):] = 1.0
+    if slow:  # filler rows of the slow bodies pass the check; their values come from vehicle_to_core
+        stiff[slow, :] = 1.0
+        cog[slow] = 0.5
+    faults = parameter_faults(mass, inertia, cog, stations, stiff, steer, sigma, n_axles)
+    for i in sorted(set(slow) | {int(i) for i in np.flatnonzero(faults)}):
+        vehicle = vehicle_to_core(bodies[i], f"vehicles[{i}]")[0]  # raises for a body at fault
+        na = vehicle.n_axles
+        mass[i], inertia[i], cog[i], n_axles[i] = vehicle.mass_kg, vehicle.yaw_inertia_kgm2, vehicle.cog_station_m, na
+        stations[i, :na] = [a.station_m for a in vehicle.axles]
+        stiff[i, :na] = [a.cornering_stiffness_n_per_rad for a in vehicle.axles]
+        steer[i, :na] = [a.steer_ratio for a in vehicle.axles]
+        sigma[i, :na] = [a.relaxation_length_m for a in vehicle.axles]
+    return pack_parameters(mass, inertia, cog, stations, stiff, steer, sigma, n_axles)
 
 
 _encode = msgspec.json.Encoder().encode
+_encode_msgpack = msgspec.msgpack.Encoder().encode
+
+#: The binary answer's media type (``Accept: application/msgpack``; docs/api.md, Sweeps).
+MSGPACK_MEDIA_TYPE = "application/msgpack"
+
+#: Accept values taken as the binary answer (the names msgpack goes by).
+_MSGPACK_TYPES = frozenset({"application/msgpack", "application/x-msgpack", "application/vnd.msgpack"})
+
+#: The result arrays of an answer, in order.
+RESULT_FIELDS = ("yaw_rate_rad_s", "sideslip_rad", "lateral_acceleration_mps2", "turning_radius_m")
 
 
 def encode_sweep(sw: SteadyStateSweep) -> bytes:
     """The ``POST /sweeps`` answer as JSON bytes (msgspec writes NaN, and any non-finite value, as
     ``null``)."""
-    rows = zip(
-        sw.yaw_rate_rad_s.tolist(),
-        sw.sideslip_rad.tolist(),
-        sw.lateral_acceleration_mps2.tolist(),
-        sw.turning_radius_m.tolist(),
-    )
+    rows = zip(*(getattr(sw, f).tolist() for f in RESULT_FIELDS))
     return _encode({
         "speeds_mps": sw.speeds_mps.tolist(),
-        "results": [
-            {"yaw_rate_rad_s": r, "sideslip_rad": b, "lateral_acceleration_mps2": a, "turning_radius_m": rad}
-            for r, b, a, rad in rows
-        ],
+        "results": [dict(zip(RESULT_FIELDS, row)) for row in rows],
     })
 
 
+def encode_sweep_msgpack(sw: SteadyStateSweep) -> bytes:
+    """The binary ``POST /sweeps`` answer: one MessagePack map whose arrays are raw little-endian
+    float64 bytes (``bin``), no number encoded one by one.
+
+    Keys: ``format`` (``"pibrick-sweep/1"``), ``n_vehicles``, ``n_speeds``, ``dtype`` (``"<f8"``),
+    ``speeds_mps`` (``n_speeds`` values) and the four result arrays of ``RESULT_FIELDS``
+    (``n_vehicles x n_speeds`` values each, row-major: vehicle by vehicle, speeds in the order of
+    ``speeds_mps``). NaN stands where the JSON answer has ``null``. In numpy:
+    ``np.frombuffer(m["yaw_rate_rad_s"], "<f8").reshape(m["n_vehicles"], m["n_speeds"])``.
+    """
+    n_v, n_s = sw.shape
+    out: dict[str, object] = {
+        "format": "pibrick-sweep/1", "n_vehicles": int(n_v), "n_speeds": int(n_s), "dtype": "<f8",
+        "speeds_mps": np.ascontiguousarray(sw.speeds_mps, dtype="<f8").tobytes(),
+    }
+    for f in RESULT_FIELDS:
+        out[f] = np.ascontiguousarray(getattr(sw, f), dtype="<f8").tobytes()
+    return _encode_msgpack(out)
 
 
-# -- route -----------------------------------------------------------------------------------
-
-
-
-
-
-
-
-
-
-
-
+def wants_msgpack(accept: str | None) -> bool:
+    """Whether an ``Accept`` header prefers the binary answer: a msgpack media type with a higher
+    ``q`` than any JSON one (``application/json``, ``application/*``, ``*/*``); ties and a
+    missing header keep JSON."""
+    if not accept:
+        return False
+    best_msgpack = best_json = 0.0
+    for item in accept.split(","):
+        media, *params = (p.strip() for p in item.split(";"))
+        q = 1.0
+        for p in params:
+            name, _, value = p.partition("=")
+            if name.strip().lower() == "q":
+                try:
+                    q = float(value)
+                except ValueError:
+                    q = 0.0
+                q = q if math.isfinite(q) and 0.0 <= q <= 1.0 else 0.0
+        media = media.lower()
+        if media in _MSGPACK_TYPES:
+            best_msgpack = max(best_msgpack, q)
+        elif media in ("application/json", "application/*", "*/*"):
+            best_json = max(best_json, q)
+    return best_msgpack > best_json
 
 
 # -- CLI helpers (pibrick sweep) -------------------------------------------------------------

@@ -7,9 +7,17 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from pibrick.core.errors import InvalidParameter
 from pibrick.core.models.single_track import YawInstability, critical_speed_mps, steady_state
-from pibrick.core.models.sweep import MAX_SWEEP_POINTS, pack_vehicles, steady_state_sweep
+from pibrick.core.models.sweep import (
+    MAX_SWEEP_POINTS,
+    pack_parameters,
+    pack_vehicles,
+    parameter_faults,
+    steady_state_sweep,
+)
 from pibrick.core.models.vehicle import Axle, Vehicle
 
 RTOL = 1e-12
@@ -147,3 +155,107 @@ def test_bad_steer_no_vehicles_and_too_many_points():
     with pytest.raises(InvalidParameter) as info:
         steady_state_sweep([v] * 3, np.linspace(1.0, 30.0, MAX_SWEEP_POINTS // 3 + 1), 0.01)
     assert info.value.field == "speeds_mps"
+
+
+# -- packing from parameter arrays -----------------------------------------------------------
+
+_FIELDS = ("x_m", "cornering_stiffness", "steer_ratios", "mass_kg", "yaw_inertia_kgm2", "n_axles")
+
+
+def _rows(vehicles, width):
+    """The parameter arrays of ``vehicles`` (padded with junk behind each vehicle's last axle:
+    the packer must ignore it)."""
+    n = len(vehicles)
+    s, c, k, sig = (np.full((n, width), 7.0) for _ in range(4))
+    for i, v in enumerate(vehicles):
+        na = len(v.axles)
+        s[i, :na] = [a.station_m for a in v.axles]
+        c[i, :na] = [a.cornering_stiffness_n_per_rad for a in v.axles]
+        k[i, :na] = [a.steer_ratio for a in v.axles]
+        sig[i, :na] = [a.relaxation_length_m for a in v.axles]
+    return (np.array([v.mass_kg for v in vehicles]), np.array([v.yaw_inertia_kgm2 for v in vehicles]),
+            np.array([v.cog_station_m for v in vehicles]), s, c, k, sig,
+            np.array([len(v.axles) for v in vehicles]))
+
+
+def test_pack_parameters_equals_pack_vehicles_bit_for_bit():
+    rng = np.random.default_rng(11)
+    vehicles = [_random_vehicle(rng, i) for i in range(60)]
+    width = max(len(v.axles) for v in vehicles)
+    rows = _rows(vehicles, width)
+    assert not parameter_faults(*rows).any()
+    a, b = pack_parameters(*rows), pack_vehicles(vehicles)
+    for f in _FIELDS:
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+    # a wider padding (zero stiffness, zero x) adds exactly +0: the same sweep
+    speeds = np.linspace(1.0, 40.0, 77)
+    sb = steady_state_sweep(b, speeds, 0.03)
+    for packed in (a, pack_parameters(*_rows(vehicles, width + 2))):
+        sa = steady_state_sweep(packed, speeds, 0.03)
+        for f in ("yaw_rate_rad_s", "sideslip_rad", "lateral_acceleration_mps2", "turning_radius_m"):
+            np.testing.assert_array_equal(getattr(sa, f), getattr(sb, f), err_msg=f)
+
+
+_edge = st.sampled_from([0.0, -0.0, 1e-300, -1e-9, 1e-3, 0.999e-3, 1.0, 0.9999999, 10.0, 10.0000001, -10.0,
+                         100.0, 100.0001, math.nan, math.inf, -math.inf])
+
+
+@st.composite
+def _parameter_row(draw):
+    """One vehicle's parameters: a valid row, then up to two values moved onto or past a limit of
+    Vehicle and Axle (station 0, a 1 mm gap, the CoG on the last axle, |k| = 10, sigma = 100,
+    NaN and infinities), so that refused and accepted rows both occur near every limit."""
+    n = draw(st.integers(2, 4))
+    gaps = [draw(st.sampled_from([1e-3, 0.5, 2.5, 4.0])) for _ in range(n - 1)]
+    stations = [0.0]
+    for g in gaps:
+        stations.append(stations[-1] + g)
+    cog = draw(st.sampled_from([0.0, stations[-1], 0.5 * stations[-1]]))
+    row = [draw(st.floats(1.0, 5e4)), draw(st.floats(1.0, 5e5)), cog, stations,
+           [draw(st.floats(1e3, 1e6)) for _ in range(n)],
+           [1.0] + [draw(st.floats(-10.0, 10.0)) for _ in range(n - 1)],
+           [draw(st.floats(0.0, 100.0)) for _ in range(n)]]
+    for _ in range(draw(st.integers(0, 2))):
+        field = draw(st.integers(0, 6))
+        if field < 3:
+            row[field] = draw(st.one_of(_edge, st.just(stations[-1] + 1e-9), st.just(-1e-9)))
+        else:
+            j = draw(st.integers(0, n - 1))
+            base = row[field][j - 1] if field == 3 and j > 0 else 0.0
+            row[field][j] = draw(st.one_of(_edge, st.just(base + 1e-3), st.just(base + 0.999e-3), st.just(base)))
+    return tuple(row)
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(_parameter_row(), min_size=1, max_size=5))
+def test_parameter_faults_are_exactly_the_rows_vehicle_refuses(rows):
+    """The vectorised check against the constructor it stands for: a row is refused exactly when
+    building its Vehicle raises InvalidParameter."""
+    width = max(len(r[3]) for r in rows)
+    arrays = [np.array([r[i] for r in rows], dtype=float) for i in range(3)]
+    padded = []
+    for i in range(3, 7):
+        a = np.full((len(rows), width), -99.0)  # junk behind the last axle
+        for j, r in enumerate(rows):
+            a[j, :len(r[i])] = r[i]
+        padded.append(a)
+    n_axles = np.array([len(r[3]) for r in rows])
+    faults = parameter_faults(*arrays, *padded, n_axles)
+    for j, (m, iz, cog, s, c, k, sig) in enumerate(rows):
+        try:
+            Vehicle("v", m, iz, cog, tuple(Axle(*a) for a in zip(s, c, k, sig)))
+            refused = False
+        except InvalidParameter:
+            refused = True
+        assert bool(faults[j]) == refused, rows[j]
+    if faults.any():
+        with pytest.raises(InvalidParameter) as info:
+            pack_parameters(*arrays, *padded, n_axles)
+        assert info.value.field == f"vehicles[{int(np.flatnonzero(faults)[0])}]"
+
+
+def test_pack_parameters_refuses_arrays_of_the_wrong_shape():
+    with pytest.raises(InvalidParameter, match="parameter arrays"):
+        pack_parameters([1.0], [1.0], [0.5], np.zeros((2, 2)), np.ones((2, 2)), np.ones((2, 2)), np.zeros((2, 2)), [2])
+    with pytest.raises(InvalidParameter, match="2 to n_axles_max"):
+        pack_parameters([1.0], [1.0], [0.5], np.zeros((1, 2)), np.ones((1, 2)), np.ones((1, 2)), np.zeros((1, 2)), [3])

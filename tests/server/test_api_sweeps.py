@@ -153,6 +153,86 @@ def test_the_answer_is_the_core_sweep_of_the_translated_vehicles(client):
         np.testing.assert_array_equal(got, getattr(sw, f))
 
 
+def test_resolving_complete_bodies_in_arrays_equals_one_vehicle_at_a_time():
+    """resolve_vehicles (complete bodies packed straight from their numbers, estimated ones through
+    vehicle_to_core) against pack_vehicles of vehicle_to_core of every body: the same arrays."""
+    from pibrick.core.models.sweep import pack_vehicles
+    from pibrick.server.services.sweeps import resolve_vehicles
+
+    named = {**FULL_3AXLE, "tyre": "truck-335-65r22.5"}  # a tyre type: through vehicle_to_core
+    lagged = copy.deepcopy(FULL_4AXLE)
+    lagged["axles"][2]["relaxation_length_m"] = 0.9
+    bodies = [VehicleIn.model_validate(v) for v in [*VEHICLES, named, lagged, ESTIMATED, FULL_2AXLE]]
+    a = resolve_vehicles(bodies)
+    b = pack_vehicles([vehicle_to_core(v, f"vehicles[{i}]")[0] for i, v in enumerate(bodies)])
+    for f in ("x_m", "cornering_stiffness", "steer_ratios", "mass_kg", "yaw_inertia_kgm2", "n_axles"):
+        np.testing.assert_array_equal(getattr(a, f), getattr(b, f), err_msg=f)
+
+
+# -- the binary answer -----------------------------------------------------------------------
+
+
+def _binary(client, vehicles=VEHICLES, speeds=SPEEDS, accept="application/msgpack"):
+    return client.post("/api/v1/sweeps", json={"vehicles": vehicles, "speeds_mps": speeds, "steer_deg": STEER_DEG},
+                       headers={"Accept": accept})
+
+
+def test_the_binary_answer_carries_the_json_numbers_bit_for_bit(client):
+    import msgspec
+
+    out = _sweep(client)
+    r = _binary(client)
+    assert r.status_code == 200 and r.headers["content-type"] == "application/msgpack"
+    assert r.headers["vary"] == "Accept"
+    m = msgspec.msgpack.decode(r.content)  # the format as docs/api.md states it, read without the client
+    assert (m["format"], m["n_vehicles"], m["n_speeds"], m["dtype"]) == ("pibrick-sweep/1", 5, 6, "<f8")
+    assert np.frombuffer(m["speeds_mps"], "<f8").tolist() == SPEEDS
+    for f in FIELDS:
+        assert isinstance(m[f], bytes) and len(m[f]) == 5 * 6 * 8
+        got = np.frombuffer(m[f], "<f8").reshape(5, 6)
+        expected = np.array([[np.nan if x is None else x for x in row[f]] for row in out["results"]])
+        np.testing.assert_array_equal(got, expected)  # NaN exactly where JSON has null
+    assert np.isnan(np.frombuffer(m["yaw_rate_rad_s"], "<f8")[-1])  # the oversteering truck at 33 m/s
+    # 4 arrays of 30 float64 and the speeds, plus the keys: no number written as text
+    assert len(r.content) < 8 * (4 * 30 + 6) + 200
+
+
+@pytest.mark.parametrize(
+    ("accept", "binary"),
+    [
+        ("application/msgpack", True),
+        ("application/x-msgpack", True),
+        ("application/vnd.msgpack", True),
+        ("application/msgpack, */*;q=0.1", True),
+        ("application/json, application/msgpack;q=0.5", False),
+        ("application/msgpack;q=0.5, application/json", False),
+        ("application/msgpack, application/json", False),  # a tie keeps JSON
+        ("application/msgpack;q=0", False),
+        ("application/msgpack;q=nonsense", False),
+        ("*/*", False),
+        ("text/csv", False),
+        ("", False),
+    ],
+)
+def test_the_accept_header_chooses_the_answer(client, accept, binary):
+    r = _binary(client, [FULL_2AXLE], [5.0], accept)
+    assert r.status_code == 200
+    assert r.headers["content-type"] == ("application/msgpack" if binary else "application/json")
+
+
+def test_errors_stay_json_with_a_binary_accept(client):
+    r = client.post("/api/v1/sweeps", json={"vehicles": [FULL_2AXLE], "speeds_mps": [-1.0], "steer_deg": 2},
+                    headers={"Accept": "application/msgpack"})
+    assert r.status_code == 422 and r.headers["content-type"] == "application/json"
+    assert _loc(r) == [("body", "speeds_mps", 0)]
+
+
+def test_the_openapi_operation_declares_the_binary_answer(client):
+    op = client.get("/openapi.json").json()["paths"]["/api/v1/sweeps"]["post"]
+    assert op["responses"]["200"]["content"]["application/msgpack"]["schema"] == {"type": "string", "format": "binary"}
+    assert "float64" in op["responses"]["200"]["description"]
+
+
 # -- bad input -------------------------------------------------------------------------------
 
 
@@ -224,6 +304,20 @@ def test_an_axle_list_the_core_refuses_names_the_vehicle_and_axle(client, axles,
     assert "vehicles[3].axles" in r.json()["detail"][0]["msg"]
 
 
+@pytest.mark.parametrize("order", ["estimated body first", "complete body first"])
+def test_the_first_body_at_fault_is_named_whichever_path_resolves_it(client, order):
+    """A body to estimate and a complete body, both refused by the core (CoG behind the last axle):
+    the answer names the first of them, as resolving the bodies one by one would."""
+    estimated_bad = {**ESTIMATED, "cog_station_m": 5.0}
+    complete_bad = {**FULL_2AXLE, "cog_station_m": 9.0}
+    first, second = (estimated_bad, complete_bad) if order == "estimated body first" else (complete_bad, estimated_bad)
+    r = _post(client, [FULL_3AXLE, first, FULL_2AXLE, second])
+    assert r.status_code == 422, r.text
+    (item,) = r.json()["detail"]
+    assert item["loc"][:3] == ["body", "vehicles", 1], item
+    assert "vehicles[1]" in item["msg"]
+
+
 def test_more_than_250000_points_is_413_with_a_detail(client):
     small = {"mass_kg": 1000, "yaw_inertia_kgm2": 1000, "cog_station_m": 1,
              "axles": [{"station_m": 0, "cornering_stiffness_n_per_rad": 1e5, "steer_ratio": 1},
@@ -288,6 +382,15 @@ def test_the_client_returns_the_answer_as_numpy_arrays(client):
         expected = np.array([[np.nan if x is None else x for x in row[f]] for row in out["results"]])
         np.testing.assert_array_equal(arr, expected)
     assert np.isnan(res.yaw_rate_rad_s[-1, -1])  # the oversteering truck at 33 m/s
+
+
+def test_the_client_decodes_both_answers_to_the_same_arrays(client):
+    api = Client("http://127.0.0.1", http=client)
+    binary = api.sweep(VEHICLES, SPEEDS, STEER_DEG)
+    text = api.sweep(VEHICLES, SPEEDS, STEER_DEG, binary=False)
+    for f in ("speeds_mps", *FIELDS):
+        np.testing.assert_array_equal(getattr(binary, f), getattr(text, f), err_msg=f)
+        assert getattr(binary, f).dtype == np.float64
 
 
 def test_the_client_raises_the_api_error(client):
