@@ -55,6 +55,10 @@ class RadiusVsSpeedOut(OutModel):
     test_speed_mps: float
     full_size_m: list[float | None] = Field(description="Steady-state radius; null where the linear model is unstable")
     predicted_from_scale_model_m: list[float | None] = Field(description="k_l R_s(u_f / k_v)")
+    yaw_gain_full_size_per_s: list[float | None] = Field(
+        description="Steady-state yaw-rate gain r_ss / delta_1 of the full-size truck, 1/s; null where unstable")
+    yaw_gain_predicted_from_scale_model_per_s: list[float | None] = Field(
+        description="k_r r_ss,s(u_f / k_v) / delta_1: the scale model's gain in full-size terms, 1/s")
 
 
 class PreviewAnalysisOut(AnalysisResponse):

@@ -15,8 +15,11 @@ The answer is the dict of ``GET /api/v1/configurations/{id}/analysis``
   so that perfect similarity draws the two curves on top of each other (docs/physics.md,
   sections 4.7, 4.10 and 9.4; with tyre lag, as the verdict compares them);
 - ``radius_vs_speed``: steady-state turning radius of the full-size truck at full-size speeds
-  ``u_f`` and the prediction ``k_l R_s(u_f / k_v)`` from the scale model at the same steer angle
-  (``null`` where the linear model is unstable).
+  ``u_f`` and the prediction ``k_l R_s(u_f / k_v)`` from the scale model at the same steer angle,
+  and the steady-state yaw-rate gains ``r_f / delta_1`` and ``k_r r_s(u_f / k_v) / delta_1``
+  (1/s, the model's in full-size terms), all from the vectorised sweep
+  (:func:`pibrick.core.models.sweep.steady_state_sweep`; ``null`` where the linear model is
+  unstable).
 
 Errors are those of ``PUT``: 422 with ``detail[].loc`` naming the field (``["body", "modules",
 2, "station_m"]``).
@@ -30,10 +33,9 @@ from typing import Any, NamedTuple
 import numpy as np
 from pibrick.core.config.configuration import Configuration
 from pibrick.core.config.full_size import full_size_vehicle
-from pibrick.core.errors import PibrickError
 from pibrick.core.lego.build import LegoBuild
 from pibrick.core.models.lagged import lagged_responses
-from pibrick.core.models.single_track import steady_state
+from pibrick.core.models.sweep import steady_state_sweep
 from pibrick.core.signoff import lego_build_at_one_ratio
 
 from .. import schemas as s
@@ -52,14 +54,6 @@ SPEED_POINTS = 40
 
 def _finite_or_none(values: Any) -> list[float | None]:
     return [float(v) if math.isfinite(v) else None for v in np.asarray(values, dtype=float).tolist()]
-
-
-def _radius(vehicle: Any, speed: float, steer_rad: float) -> float | None:
-    try:
-        r = steady_state(vehicle, speed, steer_rad).turning_radius_m
-    except PibrickError:  # unstable above the critical speed: no steady state
-        return None
-    return None if r is None or not math.isfinite(r) else float(r)
 
 
 def _finite_value(x: float | None) -> float | None:
@@ -103,7 +97,12 @@ def _curves(config: Configuration, full: Any, scale: Any, out: dict[str, Any]) -
     fr_s = _Curve(np.abs(ls.yaw_rate), np.degrees(np.unwrap(np.angle(ls.yaw_rate))))
     speeds = np.union1d(np.linspace(1.0, max(2.0 * u_f, 10.0), SPEED_POINTS), [u_f])  # includes the test speed
     k_v, k_l = sf["speed"], sf["length"]
-    pred = [_radius(scale, u / k_v, steer) for u in speeds]
+    # one vectorised pass per vehicle (the same numbers as single_track.steady_state point by point)
+    ss_f = steady_state_sweep([full], speeds, steer)
+    ss_s = steady_state_sweep([scale], speeds / k_v, steer)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gain_f = ss_f.yaw_rate_rad_s[0] / steer
+        gain_s = ss_s.yaw_rate_rad_s[0] / steer * sf["yaw_rate"]
     return {
         "frequency_response": {
             "frequencies_rad_s": _finite_or_none(w_f),
@@ -116,8 +115,10 @@ def _curves(config: Configuration, full: Any, scale: Any, out: dict[str, Any]) -
             "speeds_mps": _finite_or_none(speeds),
             "steer_deg": float(config.steer_deg),
             "test_speed_mps": u_f,
-            "full_size_m": [_radius(full, u, steer) for u in speeds],
-            "predicted_from_scale_model_m": [None if r is None else r * k_l for r in pred],
+            "full_size_m": _finite_or_none(ss_f.turning_radius_m[0]),
+            "predicted_from_scale_model_m": _finite_or_none(ss_s.turning_radius_m[0] * k_l),
+            "yaw_gain_full_size_per_s": _finite_or_none(gain_f),
+            "yaw_gain_predicted_from_scale_model_per_s": _finite_or_none(gain_s),
         },
     }
 

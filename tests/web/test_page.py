@@ -147,6 +147,12 @@ def test_preview_plot_data_agree_with_independent_values(web_client):
     full, _ = full_size_vehicle(preset_configuration("6x2-tag"))
     assert rv["speeds_mps"][0] == 1.0
     assert rv["full_size_m"][0] == pytest.approx(low_speed_radius(full, steer), rel=2e-2)
+    # yaw-rate gain vs speed: at the test speed the analysis' r_ss / delta (both vehicles, the
+    # model's in full-size terms), and everywhere u / (R delta), the radius curve's kinematics
+    assert rv["yaw_gain_full_size_per_s"][i] == pytest.approx(g0_full, rel=1e-12)
+    assert rv["yaw_gain_predicted_from_scale_model_per_s"][i] == pytest.approx(g0_model, rel=1e-12)
+    for u, radius, gain in zip(rv["speeds_mps"], rv["full_size_m"], rv["yaw_gain_full_size_per_s"]):
+        assert gain == pytest.approx(u / (radius * steer), rel=1e-12)
 
 
 def test_preview_maps_a_station_off_the_chassis_to_its_field(web_client):

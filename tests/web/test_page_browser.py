@@ -90,8 +90,8 @@ def test_changing_a_station_updates_the_results(page, live_server):
     us = expected["scale_model_speed_mps"]
     assert page.inner_text("#r-speed").startswith(f"{float(f'{us:.3g}'):g} m/s")  # model speeds: 3 digits
     assert page.evaluate("document.body.dataset.dirty") == "1"
-    # both plots are drawn with two curves each
-    for plot in ("#plot-frequency", "#plot-radius"):
+    # the three plots are drawn with two curves each
+    for plot in ("#plot-frequency", "#plot-radius", "#plot-yaw-gain"):
         assert page.locator(f"{plot} path[data-series]").count() == 2
 
 

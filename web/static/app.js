@@ -433,7 +433,7 @@
     for (const [k, v] of Object.entries(a.scale_factors)) sf.append(figure(fmtNum(v, 4), k.replace(/_/g, " "), `r-factor-${k}`));
     body.append(el("h3", { text: "Pi groups (deviation: amber > 5 %, red > 15 %)" }), pi,
       el("h3", { text: "Scale factors (full size / scale model)" }), sf);
-    body.append(el("h3", { text: "Plots" }), el("div", { class: "plots" }, frequencyPlot(a), radiusPlot(a)));
+    body.append(el("h3", { text: "Plots" }), el("div", { class: "plots" }, frequencyPlot(a), radiusPlot(a), yawGainPlot(a)));
     const feas = a.feasibility || [];
     const bad = feas.filter((f) => f.level !== "ok");
     const flist = (items) => el("ul", { class: "feasibility" }, ...items.map((f) =>
@@ -562,6 +562,23 @@
       marker: rp === null ? null : [rv.test_speed_mps * 3.6, Math.abs(rp)],
     });
     return el("figure", { class: "plot" }, el("figcaption", {}, "Steady-state radius vs. speed ", legend()), chart);
+  }
+
+  function yawGainPlot(a) {
+    const rv = a.radius_vs_speed;
+    const kmh = rv.speeds_mps.map((u) => u * 3.6);
+    const at = rv.speeds_mps.indexOf(rv.test_speed_mps);
+    const g = at < 0 ? null : rv.yaw_gain_full_size_per_s[at];
+    const chart = lineChart({
+      id: "plot-yaw-gain", title: "Steady-state yaw-rate gain vs. speed",
+      xLabel: `full-size speed [km/h] (steer ${fmtNum(rv.steer_deg, 3)} deg)`, yLabel: "r/\u03b4 [1/s]",
+      series: [
+        { xs: kmh, ys: rv.yaw_gain_full_size_per_s, cls: "full", name: "full_size" },
+        { xs: kmh, ys: rv.yaw_gain_predicted_from_scale_model_per_s, cls: "model", name: "scale_model" },
+      ],
+      marker: g === null || g === undefined ? null : [rv.test_speed_mps * 3.6, g],
+    });
+    return el("figure", { class: "plot" }, el("figcaption", {}, "Steady-state yaw-rate gain vs. speed ", legend()), chart);
   }
 
   // ---------------------------------------------------------------- open, create, save
