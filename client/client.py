@@ -49,6 +49,25 @@ class SweepResult:
     sideslip_rad: np.ndarray
     lateral_acceleration_mps2: np.ndarray
     turning_radius_m: np.ndarray
+    #: With ``scale_models``: ``[pair, speed]`` arrays (the model's speeds, the full-size radius it
+    #: predicts, the radius deviation in percent) and each pair's Pi groups (dicts as the server
+    #: sends them); None otherwise.
+    scale_model_speeds_mps: np.ndarray | None = None
+    predicted_turning_radius_m: np.ndarray | None = None
+    radius_deviation_percent: np.ndarray | None = None
+    pi_groups: list[list[dict[str, Any]]] | None = None
+
+
+_RESULT_FIELDS = ("yaw_rate_rad_s", "sideslip_rad", "lateral_acceleration_mps2", "turning_radius_m")
+_PAIR_FIELDS = ("scale_model_speeds_mps", "predicted_turning_radius_m", "radius_deviation_percent")
+
+
+class _PiGroup(msgspec.Struct):
+    name: str
+    expression: str
+    full_size: float
+    scale_model: float
+    deviation: float | None
 
 
 class _SweepRow(msgspec.Struct):
@@ -56,6 +75,10 @@ class _SweepRow(msgspec.Struct):
     sideslip_rad: list[float | None]
     lateral_acceleration_mps2: list[float | None]
     turning_radius_m: list[float | None]
+    scale_model_speeds_mps: list[float | None] | None = None
+    predicted_turning_radius_m: list[float | None] | None = None
+    radius_deviation_percent: list[float | None] | None = None
+    pi_groups: list[_PiGroup] | None = None
 
 
 class _SweepAnswer(msgspec.Struct):
@@ -76,6 +99,14 @@ class _BinarySweepAnswer(msgspec.Struct):
     sideslip_rad: bytes
     lateral_acceleration_mps2: bytes
     turning_radius_m: bytes
+    scale_model_speeds_mps: bytes | None = None
+    predicted_turning_radius_m: bytes | None = None
+    radius_deviation_percent: bytes | None = None
+    pi_groups: list[list[_PiGroup]] | None = None
+
+
+def _pi_dicts(groups: list[list[_PiGroup]] | None) -> list[list[dict[str, Any]]] | None:
+    return None if groups is None else [[msgspec.structs.asdict(g) for g in pair] for pair in groups]
 
 
 _decode_binary_sweep = msgspec.msgpack.Decoder(_BinarySweepAnswer).decode
@@ -102,15 +133,13 @@ def decode_sweep_msgpack(content: bytes) -> SweepResult:
         raise ValueError(f"unknown sweep answer format {ans.format!r} with dtype {ans.dtype!r}")
     shape = (ans.n_vehicles, ans.n_speeds)
 
-    def grid(raw: bytes) -> np.ndarray:
-        return np.frombuffer(raw, dtype="<f8").reshape(shape)
+    def grid(raw: bytes | None) -> np.ndarray | None:
+        return None if raw is None else np.frombuffer(raw, dtype="<f8").reshape(shape)
 
     return SweepResult(
-        speeds_mps=np.frombuffer(ans.speeds_mps, dtype="<f8"),
-        yaw_rate_rad_s=grid(ans.yaw_rate_rad_s),
-        sideslip_rad=grid(ans.sideslip_rad),
-        lateral_acceleration_mps2=grid(ans.lateral_acceleration_mps2),
-        turning_radius_m=grid(ans.turning_radius_m),
+        np.frombuffer(ans.speeds_mps, dtype="<f8"),
+        *(grid(getattr(ans, f)) for f in (*_RESULT_FIELDS, *_PAIR_FIELDS)),  # type: ignore[arg-type]
+        pi_groups=_pi_dicts(ans.pi_groups),
     )
 
 
@@ -119,17 +148,17 @@ def decode_sweep(content: bytes) -> SweepResult:
     a null becomes NaN)."""
     ans = _decode_sweep(content)
     n = len(ans.speeds_mps)
+    pairs = bool(ans.results) and ans.results[0].pi_groups is not None
 
     def grid(name: str) -> np.ndarray:
         a = np.array([getattr(r, name) for r in ans.results], dtype=float)
         return a.reshape(len(ans.results), n)
 
     return SweepResult(
-        speeds_mps=np.array(ans.speeds_mps, dtype=float),
-        yaw_rate_rad_s=grid("yaw_rate_rad_s"),
-        sideslip_rad=grid("sideslip_rad"),
-        lateral_acceleration_mps2=grid("lateral_acceleration_mps2"),
-        turning_radius_m=grid("turning_radius_m"),
+        np.array(ans.speeds_mps, dtype=float),
+        *(grid(f) for f in _RESULT_FIELDS),
+        *((grid(f) for f in _PAIR_FIELDS) if pairs else (None,) * len(_PAIR_FIELDS)),
+        pi_groups=_pi_dicts([r.pi_groups or [] for r in ans.results]) if pairs else None,
     )
 
 
@@ -296,6 +325,7 @@ class Client:
         speeds_mps: Sequence[float] | np.ndarray,
         steer_deg: float,
         *,
+        scale_models: Sequence[Mapping[str, Any]] | None = None,
         binary: bool = True,
     ) -> SweepResult:
         """``POST /api/v1/sweeps``: the steady state of every vehicle at every speed.
@@ -304,13 +334,18 @@ class Client:
         250,000 points in all). Returns a :class:`SweepResult` with 2-D arrays
         ``[vehicle, speed]``, NaN where the server answers null (no steady state). The answer
         travels as raw float64 arrays (``Accept: application/msgpack``; ``binary=False`` asks for
-        the JSON answer, the same numbers).
+        the JSON answer, the same numbers). ``scale_models`` (one per vehicle) sweeps pairs: the
+        result then also holds each pair's model speeds, predicted full-size radii, radius
+        deviations and Pi groups.
         """
-        body = _encode({
+        doc: dict[str, Any] = {
             "vehicles": [dict(v) for v in vehicles],
             "speeds_mps": np.asarray(speeds_mps, dtype=float).tolist(),
             "steer_deg": float(steer_deg),
-        })
+        }
+        if scale_models is not None:
+            doc["scale_models"] = [dict(v) for v in scale_models]
+        body = _encode(doc)
         headers = {"Content-Type": "application/json",
                    "Accept": MSGPACK_MEDIA_TYPE if binary else "application/json"}
         r = self._request("POST", "/api/v1/sweeps", content=body, headers=headers)

@@ -39,6 +39,7 @@ __all__ = [
     "pack_vehicles",
     "parameter_faults",
     "steady_state_sweep",
+    "steady_state_sweep_rows",
 ]
 
 #: Most points (vehicles x speeds) of one sweep: each result array is then at most 2 MB.
@@ -194,6 +195,7 @@ class SteadyStateSweep:
     Attributes
     ----------
     speeds_mps : ndarray, shape (n_speeds,)
+        (shape ``(n_vehicles, n_speeds)`` from :func:`steady_state_sweep_rows`: one row per vehicle)
     steer_rad : float
         The first-axle road-wheel angle ``delta_1``.
     sideslip_rad, yaw_rate_rad_s, lateral_acceleration_mps2 : ndarray, shape (n_vehicles, n_speeds)
@@ -273,6 +275,45 @@ def steady_state_sweep(
             "speeds_mps",
             MAX_SWEEP_POINTS,
         )
+    return _grid(packed, u1, u1[None, :], d)
+
+
+def steady_state_sweep_rows(
+    vehicles: Sequence[Vehicle] | PackedVehicles, speeds_mps: object, steer_rad: float
+) -> SteadyStateSweep:
+    """:func:`steady_state_sweep` with one row of speeds per vehicle: ``speeds_mps`` of shape
+    ``(n_vehicles, n_speeds)``, row ``i`` the speeds of vehicle ``i`` (a scale model's speeds
+    ``u_s = (u_s/u_f) u_f`` of a pair sweep); the result's ``speeds_mps`` has that shape.
+
+    Raises
+    ------
+    InvalidParameter
+        Speeds of another shape, a bad speed (field ``speeds_mps[i][j]``), steer angle, or more
+        than :data:`MAX_SWEEP_POINTS` points.
+    """
+    packed = vehicles if isinstance(vehicles, PackedVehicles) else pack_vehicles(vehicles)
+    field = "speeds_mps"
+    try:
+        u = np.asarray(speeds_mps, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidParameter(f"{field} must be an array of speeds in m/s, one row per vehicle", field) from None
+    if u.ndim != 2 or u.shape[0] != len(packed) or u.shape[1] < 1:
+        raise InvalidParameter(
+            f"{field} must have one row of speeds per vehicle: shape ({len(packed)}, n_speeds), got {u.shape}", field)
+    if u.size > MAX_SWEEP_POINTS:
+        raise InvalidParameter(f"{field}: {u.size} points, more than the {MAX_SWEEP_POINTS} of one sweep", field,
+                               MAX_SWEEP_POINTS)
+    bad = np.argwhere(~(np.isfinite(u) & (u > 0.0)))
+    if bad.size:
+        i, j = (int(x) for x in bad[0])
+        raise InvalidParameter(f"{field}[{i}][{j}] must be a finite number greater than 0 m/s, got {u[i, j]:g}",
+                               f"{field}[{i}][{j}]", 0.0)
+    return _grid(packed, u, u, _steer(steer_rad))
+
+
+def _grid(packed: PackedVehicles, u1: np.ndarray, u: np.ndarray, d: float) -> SteadyStateSweep:
+    """The sweep's arithmetic at speeds ``u`` (shape ``(1, n_speeds)`` for speeds common to every
+    vehicle, ``(n_vehicles, n_speeds)`` for one row each); ``u1`` is what ``speeds_mps`` reports."""
     # stiffness moments, summed axle by axle in axle order as single_track._moments sums them
     x, c, k = packed.x_m, packed.cornering_stiffness, packed.steer_ratios
     n = len(packed)
@@ -292,7 +333,6 @@ def steady_state_sweep(
     m = packed.mass_kg[:, None]
     iz = packed.yaw_inertia_kgm2[:, None]
     s0, s1, s2, k0, k1 = (v[:, None] for v in (s0, s1, s2, k0, k1))
-    u = u1[None, :]
     # single_track._ab_from_moments and steady_state, operation for operation
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         mu = m * u

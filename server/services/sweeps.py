@@ -37,6 +37,7 @@ from pibrick.core.models.sweep import (
     parameter_faults,
     steady_state_sweep,
 )
+from pibrick.core.similarity.sweeps import PairSweep, pair_sweep
 from pibrick.server.schemas.physics import VehicleIn
 from pibrick.server.schemas.sweeps import MAX_SPEEDS, MAX_VEHICLES, SweepRequest
 from pibrick.server.services.physics import vehicle_to_core
@@ -46,6 +47,7 @@ __all__ = [
     "CSV_COLUMNS",
     "MAX_POINTS",
     "MSGPACK_MEDIA_TYPE",
+    "PAIR_FIELDS",
     "RESULT_FIELDS",
     "SweepFileError",
     "TooManyPoints",
@@ -83,8 +85,9 @@ def check_points(n_vehicles: int, n_speeds: int) -> None:
         )
 
 
-def sweep_request(req: SweepRequest) -> SteadyStateSweep:
-    """The steady states of a validated request (arrays ``[vehicle, speed]``, NaN where null).
+def sweep_request(req: SweepRequest) -> SteadyStateSweep | PairSweep:
+    """The steady states of a validated request (arrays ``[vehicle, speed]``, NaN where null); with
+    ``scale_models``, the pair sweep (:func:`pibrick.core.similarity.sweeps.pair_sweep`).
 
     Raises
     ------
@@ -94,8 +97,12 @@ def sweep_request(req: SweepRequest) -> SteadyStateSweep:
         A vehicle the core refuses, field ``vehicles[i]....`` (answered 422).
     """
     check_points(len(req.vehicles), len(req.speeds_mps))
-    return steady_state_sweep(resolve_vehicles(req.vehicles), np.asarray(req.speeds_mps, dtype=float),
-                              math.radians(req.steer_deg))
+    speeds, steer = np.asarray(req.speeds_mps, dtype=float), math.radians(req.steer_deg)
+    if req.scale_models is None:
+        return steady_state_sweep(resolve_vehicles(req.vehicles), speeds, steer)
+    full = [vehicle_to_core(v, f"vehicles[{i}]")[0] for i, v in enumerate(req.vehicles)]
+    scale = [vehicle_to_core(v, f"scale_models[{i}]", lego=True)[0] for i, v in enumerate(req.scale_models)]
+    return pair_sweep(full, scale, speeds, steer)
 
 
 def _complete(v: VehicleIn) -> bool:
@@ -165,33 +172,63 @@ _MSGPACK_TYPES = frozenset({"application/msgpack", "application/x-msgpack", "app
 RESULT_FIELDS = ("yaw_rate_rad_s", "sideslip_rad", "lateral_acceleration_mps2", "turning_radius_m")
 
 
-def encode_sweep(sw: SteadyStateSweep) -> bytes:
+#: The arrays a pair sweep adds to each result, in order.
+PAIR_FIELDS = ("scale_model_speeds_mps", "predicted_turning_radius_m", "radius_deviation_percent")
+
+
+def _grids(sw: SteadyStateSweep | PairSweep) -> tuple[SteadyStateSweep, dict[str, np.ndarray]]:
+    """The full-size sweep and every ``[vehicle, speed]`` array of the answer, by name."""
+    full = sw.full_size if isinstance(sw, PairSweep) else sw
+    grids = {f: getattr(full, f) for f in RESULT_FIELDS}
+    if isinstance(sw, PairSweep):
+        grids.update(zip(PAIR_FIELDS, (sw.scale_model.speeds_mps, sw.predicted_turning_radius_m,
+                                       sw.radius_deviation_percent)))
+    return full, grids
+
+
+def _pi_groups(sw: SteadyStateSweep | PairSweep) -> list[list[dict[str, object]]] | None:
+    if not isinstance(sw, PairSweep):
+        return None
+    return [[{"name": g.name, "expression": g.expression, "full_size": g.full_size, "scale_model": g.scale_model,
+              "deviation": g.deviation} for g in groups] for groups in sw.pi_groups]
+
+
+def encode_sweep(sw: SteadyStateSweep | PairSweep) -> bytes:
     """The ``POST /sweeps`` answer as JSON bytes (msgspec writes NaN, and any non-finite value, as
     ``null``)."""
-    rows = zip(*(getattr(sw, f).tolist() for f in RESULT_FIELDS))
-    return _encode({
-        "speeds_mps": sw.speeds_mps.tolist(),
-        "results": [dict(zip(RESULT_FIELDS, row)) for row in rows],
-    })
+    full, grids = _grids(sw)
+    names = tuple(grids)
+    results = [dict(zip(names, row)) for row in zip(*(a.tolist() for a in grids.values()))]
+    groups = _pi_groups(sw)
+    if groups is not None:
+        for res, g in zip(results, groups):
+            res["pi_groups"] = g
+    return _encode({"speeds_mps": full.speeds_mps.tolist(), "results": results})
 
 
-def encode_sweep_msgpack(sw: SteadyStateSweep) -> bytes:
+def encode_sweep_msgpack(sw: SteadyStateSweep | PairSweep) -> bytes:
     """The binary ``POST /sweeps`` answer: one MessagePack map whose arrays are raw little-endian
     float64 bytes (``bin``), no number encoded one by one.
 
     Keys: ``format`` (``"pibrick-sweep/1"``), ``n_vehicles``, ``n_speeds``, ``dtype`` (``"<f8"``),
     ``speeds_mps`` (``n_speeds`` values) and the four result arrays of ``RESULT_FIELDS``
     (``n_vehicles x n_speeds`` values each, row-major: vehicle by vehicle, speeds in the order of
-    ``speeds_mps``). NaN stands where the JSON answer has ``null``. In numpy:
+    ``speeds_mps``); a pair sweep adds the arrays of ``PAIR_FIELDS`` the same way and
+    ``pi_groups`` (per pair, a list of maps as in the JSON answer). NaN stands where the JSON
+    answer has ``null``. In numpy:
     ``np.frombuffer(m["yaw_rate_rad_s"], "<f8").reshape(m["n_vehicles"], m["n_speeds"])``.
     """
-    n_v, n_s = sw.shape
+    full, grids = _grids(sw)
+    n_v, n_s = full.shape
     out: dict[str, object] = {
         "format": "pibrick-sweep/1", "n_vehicles": int(n_v), "n_speeds": int(n_s), "dtype": "<f8",
-        "speeds_mps": np.ascontiguousarray(sw.speeds_mps, dtype="<f8").tobytes(),
+        "speeds_mps": np.ascontiguousarray(full.speeds_mps, dtype="<f8").tobytes(),
     }
-    for f in RESULT_FIELDS:
-        out[f] = np.ascontiguousarray(getattr(sw, f), dtype="<f8").tobytes()
+    for name, a in grids.items():
+        out[name] = np.ascontiguousarray(a, dtype="<f8").tobytes()
+    groups = _pi_groups(sw)
+    if groups is not None:
+        out["pi_groups"] = groups
     return _encode_msgpack(out)
 
 

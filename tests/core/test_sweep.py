@@ -259,3 +259,41 @@ def test_pack_parameters_refuses_arrays_of_the_wrong_shape():
         pack_parameters([1.0], [1.0], [0.5], np.zeros((2, 2)), np.ones((2, 2)), np.ones((2, 2)), np.zeros((2, 2)), [2])
     with pytest.raises(InvalidParameter, match="2 to n_axles_max"):
         pack_parameters([1.0], [1.0], [0.5], np.zeros((1, 2)), np.ones((1, 2)), np.ones((1, 2)), np.zeros((1, 2)), [3])
+
+
+def test_rows_of_speeds_equal_one_vehicle_at_a_time():
+    """steady_state_sweep_rows (one row of speeds per vehicle) against steady_state_sweep of each
+    vehicle alone at its own row: the same numbers to the last bit."""
+    from pibrick.core.models.sweep import steady_state_sweep_rows
+
+    rng = np.random.default_rng(5)
+    vehicles = [_random_vehicle(rng, i) for i in range(12)]
+    speeds = rng.uniform(0.5, 40.0, (12, 9))
+    rows = steady_state_sweep_rows(vehicles, speeds, 0.02)
+    assert rows.speeds_mps.shape == (12, 9)
+    for i, v in enumerate(vehicles):
+        one = steady_state_sweep([v], speeds[i], 0.02)
+        for f in ("yaw_rate_rad_s", "sideslip_rad", "lateral_acceleration_mps2", "turning_radius_m", "stable"):
+            np.testing.assert_array_equal(getattr(rows, f)[i], getattr(one, f)[0], err_msg=f)
+    with pytest.raises(InvalidParameter, match=r"shape \(12, n_speeds\)"):
+        steady_state_sweep_rows(vehicles, speeds[:3], 0.02)
+    bad = speeds.copy()
+    bad[4, 2] = -1.0
+    with pytest.raises(InvalidParameter) as info:
+        steady_state_sweep_rows(vehicles, bad, 0.02)
+    assert info.value.field == "speeds_mps[4][2]"
+
+
+def test_pair_sweep_refuses_unpaired_lists_and_axle_counts():
+    from pibrick.core.similarity.sweeps import pair_sweep
+
+    rng = np.random.default_rng(8)
+    a, b = _random_vehicle(rng, 0), _random_vehicle(rng, 1)
+    with pytest.raises(InvalidParameter) as info:
+        pair_sweep([a, b], [a], [5.0], 0.02)
+    assert info.value.field == "scale_models"
+    two = Vehicle("two", 1.0, 0.01, 0.1, (Axle(0.0, 10.0, 1.0), Axle(0.2, 10.0)))
+    three = Vehicle("three", 1.0, 0.01, 0.1, (Axle(0.0, 10.0, 1.0), Axle(0.2, 10.0), Axle(0.25, 10.0)))
+    with pytest.raises(InvalidParameter) as info:
+        pair_sweep([two, two], [two, three], [5.0], 0.02)
+    assert info.value.field == "scale_models[1].axles"

@@ -233,6 +233,127 @@ def test_the_openapi_operation_declares_the_binary_answer(client):
     assert "float64" in op["responses"]["200"]["description"]
 
 
+# -- pairs: full-size vehicles with their scale models ---------------------------------------
+
+#: LEGO-sized models of FULL_2AXLE, FULL_3AXLE and FULL_4AXLE (about 1:25, stiffnesses not scaled
+#: to match: the radius deviations are real), and one with null values the LEGO law estimates.
+MODEL_2AXLE = {"name": "m2", "mass_kg": 1.2, "yaw_inertia_kgm2": 0.0052, "cog_station_m": 0.104,
+               "axles": [{"station_m": 0.0, "cornering_stiffness_n_per_rad": 14.0, "steer_ratio": 1.0},
+                         {"station_m": 0.16, "cornering_stiffness_n_per_rad": 21.0}]}
+MODEL_3AXLE = {"name": "m3", "mass_kg": 1.6, "yaw_inertia_kgm2": 0.0085, "cog_station_m": 0.136,
+               "axles": [{"station_m": 0.0, "cornering_stiffness_n_per_rad": 15.0, "steer_ratio": 1.0},
+                         {"station_m": 0.168, "cornering_stiffness_n_per_rad": 20.0},
+                         {"station_m": 0.222, "cornering_stiffness_n_per_rad": 14.0}]}
+MODEL_ESTIMATED = {"name": "m-est", "mass_kg": 1.9, "cog_station_m": 0.15,
+                   "axles": [{"station_m": 0.0, "steer_ratio": 1.0}, {"station_m": 0.078, "steer_ratio": 0.8},
+                             {"station_m": 0.208}, {"station_m": 0.262}]}
+PAIRS = [(FULL_2AXLE, MODEL_2AXLE), (FULL_3AXLE, MODEL_3AXLE), (FULL_4AXLE, MODEL_ESTIMATED)]
+PAIR_SPEEDS = [4.0, 8.0, 13.9, 22.2, 30.0]
+
+
+def _pair_sweep(client, pairs=PAIRS, speeds=PAIR_SPEEDS, accept="application/json"):
+    body = {"vehicles": [f for f, _ in pairs], "scale_models": [m for _, m in pairs], "speeds_mps": speeds,
+            "steer_deg": STEER_DEG}
+    return client.post("/api/v1/sweeps", json=body, headers={"Accept": accept})
+
+
+def test_every_pair_point_equals_the_analysis_of_that_pair(client):
+    """Per pair and speed: the model's speed, the predicted full-size radius and the Pi groups of
+    POST /analysis with that full_size and scale_model, to 1e-12; the radius deviation from the
+    analysis' own two radii."""
+    r = _pair_sweep(client)
+    assert r.status_code == 200, r.text
+    out = r.json()
+    for (full, model), res in zip(PAIRS, out["results"]):
+        for j, u in enumerate(PAIR_SPEEDS):
+            a = client.post("/api/v1/analysis", json={"full_size": full, "scale_model": model, "speed_mps": u,
+                                                      "steer_deg": STEER_DEG})
+            assert a.status_code == 200, a.text
+            a = a.json()
+            assert _close(res["scale_model_speeds_mps"][j], a["scale_model_speed_mps"])
+            assert _close(res["turning_radius_m"][j], a["full_size"]["steady_state"]["turning_radius_m"])
+            predicted = a["predicted_full_size_turning_radius_m"]
+            assert _close(res["predicted_turning_radius_m"][j], predicted), (full["name"], u)
+            dev = 100.0 * (predicted / a["full_size"]["steady_state"]["turning_radius_m"] - 1.0)
+            assert res["radius_deviation_percent"][j] == pytest.approx(dev, rel=1e-9, abs=1e-9)
+            by_name = {g["name"]: g for g in a["pi_groups"]}
+            assert [g["name"] for g in res["pi_groups"]] == list(by_name)
+            for g in res["pi_groups"]:  # the same at every speed (one speed ratio per pair)
+                assert g["deviation"] == pytest.approx(by_name[g["name"]]["deviation"], rel=1e-9, abs=1e-12)
+        assert max(abs(d) for d in res["radius_deviation_percent"]) > 1.0  # real models, real deviations
+
+
+def test_an_exactly_similar_model_predicts_the_full_size_radius_at_every_speed(client):
+    """A model scaled with k_l = 20, k_m = 8000 and k_v = 5 (stations / 20, mass / 8000, inertia /
+    (k_m k_l^2), stiffness / (k_m k_v^2 / k_l) so that every Pi_C matches at u_s = u_f / 5): every
+    Pi group matches, so k_l R_s(u_f / k_v) = R_f at every speed (docs/physics.md section 9)."""
+    k_l, k_m, k_v = 20.0, 8000.0, 5.0
+    full = FULL_3AXLE
+    model = {"name": "similar", "mass_kg": full["mass_kg"] / k_m,
+             "yaw_inertia_kgm2": full["yaw_inertia_kgm2"] / (k_m * k_l * k_l),
+             "cog_station_m": full["cog_station_m"] / k_l,
+             "axles": [{"station_m": a["station_m"] / k_l, "steer_ratio": a["steer_ratio"],
+                        "cornering_stiffness_n_per_rad": a["cornering_stiffness_n_per_rad"] / (k_m * k_v * k_v / k_l)}
+                       for a in full["axles"]]}
+    speeds = [2.0, 10.0, 25.0]
+    res = _pair_sweep(client, [(full, model)], speeds).json()["results"][0]
+    for u, us, rf, rp, dev in zip(speeds, res["scale_model_speeds_mps"], res["turning_radius_m"],
+                                  res["predicted_turning_radius_m"], res["radius_deviation_percent"]):
+        assert us == pytest.approx(u / k_v, rel=1e-12)
+        assert rp == pytest.approx(rf, rel=1e-12)
+        assert abs(dev) < 1e-9
+    assert all(abs(g["deviation"]) < 1e-12 for g in res["pi_groups"])
+
+
+def test_the_binary_pair_answer_carries_the_json_numbers(client):
+    import msgspec
+
+    text = _pair_sweep(client).json()
+    m = msgspec.msgpack.decode(_pair_sweep(client, accept="application/msgpack").content)
+    for f in ("scale_model_speeds_mps", "predicted_turning_radius_m", "radius_deviation_percent", *FIELDS):
+        got = np.frombuffer(m[f], "<f8").reshape(len(PAIRS), len(PAIR_SPEEDS))
+        np.testing.assert_array_equal(got, np.array([row[f] for row in text["results"]], dtype=float), err_msg=f)
+    assert m["pi_groups"] == [row["pi_groups"] for row in text["results"]]
+    api = Client("http://127.0.0.1", http=client)
+    res = api.sweep([f for f, _ in PAIRS], PAIR_SPEEDS, STEER_DEG, scale_models=[m for _, m in PAIRS])
+    res_json = api.sweep([f for f, _ in PAIRS], PAIR_SPEEDS, STEER_DEG, scale_models=[m for _, m in PAIRS],
+                         binary=False)
+    for f in ("predicted_turning_radius_m", "radius_deviation_percent", "scale_model_speeds_mps"):
+        np.testing.assert_array_equal(getattr(res, f), getattr(res_json, f), err_msg=f)
+    assert res.pi_groups == res_json.pi_groups == m["pi_groups"]
+    assert api.sweep([FULL_2AXLE], [5.0], 2.0).pi_groups is None
+
+
+def test_an_unstable_model_gives_nulls_in_its_pair_only(client):
+    oversteer_model = {**MODEL_2AXLE, "cog_station_m": 0.15,
+                       "axles": [{"station_m": 0.0, "cornering_stiffness_n_per_rad": 40.0, "steer_ratio": 1.0},
+                                 {"station_m": 0.16, "cornering_stiffness_n_per_rad": 6.0}]}
+    r = _pair_sweep(client, [(FULL_2AXLE, oversteer_model), (FULL_2AXLE, MODEL_2AXLE)])
+    res = r.json()["results"]
+    assert any(x is None for x in res[0]["predicted_turning_radius_m"])
+    assert [x is None for x in res[0]["predicted_turning_radius_m"]] == [x is None for x in res[0]["radius_deviation_percent"]]
+    assert all(x is not None for x in res[1]["predicted_turning_radius_m"])
+    assert all(x is not None for x in res[0]["turning_radius_m"])  # the full-size truck is stable
+
+
+@pytest.mark.parametrize(
+    ("models", "loc", "words"),
+    [
+        ([MODEL_2AXLE], ["body", "scale_models"], "one scale model per vehicle"),
+        ([MODEL_2AXLE, MODEL_3AXLE, MODEL_3AXLE], ["body", "scale_models", 1, "axles"], "scale_models[1].axles"),
+        ([MODEL_2AXLE, MODEL_2AXLE, {**MODEL_3AXLE, "cog_station_m": 0.5}], ["body", "scale_models", 2,
+                                                                             "cog_station_m"], "scale_models[2]"),
+    ],
+    ids=["one-model-for-three-vehicles", "axle-counts-differ", "model-cog-behind-last-axle"],
+)
+def test_bad_scale_models_are_422_naming_the_field(client, models, loc, words):
+    r = client.post("/api/v1/sweeps", json={"vehicles": [FULL_2AXLE, FULL_2AXLE, FULL_3AXLE], "scale_models": models,
+                                            "speeds_mps": [5.0], "steer_deg": 2})
+    assert r.status_code == 422, r.text
+    (item,) = r.json()["detail"]
+    assert item["loc"][:len(loc)] == loc and words in item["msg"], item
+
+
 # -- bad input -------------------------------------------------------------------------------
 
 
