@@ -27,7 +27,14 @@ import numpy as np
 from pibrick.core.errors import InvalidParameter, require_positive
 from pibrick.core.models.vehicle import Vehicle
 
-__all__ = ["LaggedResponses", "lagged_responses", "lagged_responses_arrays", "lagged_state_space"]
+__all__ = [
+    "LaggedResponses",
+    "LaggedStep",
+    "lagged_responses",
+    "lagged_responses_arrays",
+    "lagged_state_space",
+    "lagged_step_steer",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -157,3 +164,48 @@ def lagged_responses(vehicle: Vehicle, speed_mps: float, omega_rad_s: object) ->
     c, x, k, sigma = _axle_arrays(vehicle)
     beta, r, a_y = lagged_responses_arrays(vehicle.mass_kg, vehicle.yaw_inertia_kgm2, c, x, k, sigma, u, w)
     return LaggedResponses(w, beta, r, a_y)
+
+
+@dataclass(frozen=True, slots=True)
+class LaggedStep:
+    """A step-steer response of the lagged model (:func:`lagged_step_steer`).
+
+    Attributes
+    ----------
+    t_s : ndarray
+    sideslip_rad, yaw_rate_rad_s, lateral_acceleration_mps2 : ndarray
+        ``beta``, ``r`` and ``a_y = sum F_i / m`` at the samples.
+    """
+
+    t_s: np.ndarray
+    sideslip_rad: np.ndarray
+    yaw_rate_rad_s: np.ndarray
+    lateral_acceleration_mps2: np.ndarray
+
+
+def lagged_step_steer(vehicle: Vehicle, speed_mps: float, steer_rad: float, t_s: object) -> LaggedStep:
+    """Step steer ``delta_1(t) = steer_rad`` for ``t >= 0`` from straight running, with tyre lag:
+    :func:`lagged_state_space` integrated by ``scipy.signal.lsim`` (exact for a constant input on
+    an evenly spaced grid: the matrix exponential of the augmented system), state zero at
+    ``t = 0``, so every side force starts at zero and builds up over the relaxation length.
+
+    Raises
+    ------
+    InvalidParameter
+        A speed <= 0, an axle without relaxation length (field ``axles[i].relaxation_length_m``),
+        a steer angle that is not finite with ``|delta_1| < pi/2`` (field ``steer_rad``), or a time
+        grid that is not 2 to 100,000 finite, evenly spaced samples from 0 (field ``t_s``).
+    """
+    from scipy.signal import lsim
+
+    a, b, c, d = lagged_state_space(vehicle, speed_mps)
+    steer = float(steer_rad)
+    if not (np.isfinite(steer) and abs(steer) < np.pi / 2):
+        raise InvalidParameter(f"steer_rad must be finite with |steer_rad| < pi/2, got {steer:g}", "steer_rad")
+    t = np.asarray(t_s, dtype=float)
+    if (t.ndim != 1 or not 2 <= t.size <= 100_000 or not np.all(np.isfinite(t)) or t[0] != 0.0
+            or not np.allclose(np.diff(t), t[1] - t[0], rtol=1e-9, atol=0.0) or t[1] <= 0.0):
+        raise InvalidParameter("t_s must be 2 to 100000 finite, evenly spaced, increasing samples from 0 s", "t_s")
+    _, y, _ = lsim((a, b, c, d), np.full(t.size, steer), t)
+    y = np.atleast_2d(y)
+    return LaggedStep(t.copy(), y[:, 0].copy(), y[:, 1].copy(), y[:, 2].copy())

@@ -10,12 +10,14 @@ from typing import Any
 
 from pibrick.core import __version__
 from pibrick.core.config.configuration import ModuleKind
+from pibrick.core.estimation.tyres import LEGO_TYRE, TYRE_TYPES
 
 from .configurations import presets as svc_presets
 
 __all__ = [
     "MODULE_FIELDS",
     "POLL_INTERVAL_MS",
+    "SELECT_OPTIONS",
     "TOP_FIELDS",
     "TRUCK_FIELDS",
     "api_reference",
@@ -41,8 +43,9 @@ TRUCK_FIELDS: tuple[tuple[str, str, str, bool, str], ...] = (
     ("truck.mass_kg", "Mass [kg]", "number", False, ""),
     ("truck.yaw_inertia_kgm2", "Yaw inertia [kg m^2]", "number", True, "blank: estimated"),
     ("truck.cog_station_m", "CoG station [m]", "number", False, "rearward from the first axle"),
+    ("truck.tyre", "Tyre law", "select", False, "the tyre law of estimated axle stiffnesses"),
     ("truck.cornering_coefficient_per_rad", "Cornering coefficient [1/rad]", "number", False,
-     "tyre stiffness per unit axle load"),
+     "axle stiffness per unit axle load, used by the linear tyre law only"),
     ("truck.wheel_diameter_m", "Wheel diameter [m]", "number", False, ""),
     ("truck.chassis_length_m", "Chassis length [m]", "number", False, ""),
     ("truck.front_overhang_m", "Front overhang [m]", "number", False, "chassis ahead of the first axle"),
@@ -64,9 +67,17 @@ def _field_id(path: str) -> str:
     return "f-" + path.replace(".", "-")
 
 
+#: Choices of the select fields: ``path -> ((value, label), ...)``.
+SELECT_OPTIONS: dict[str, tuple[tuple[str, str], ...]] = {
+    "truck.tyre": tuple((t.id, f"{t.name} (load-dependent)") for t in TYRE_TYPES.values() if t.id != LEGO_TYRE.id)
+    + (("linear", "linear: C = coefficient x axle load"),),
+}
+
+
 def _fields(spec: tuple[tuple[str, str, str, bool, str], ...]) -> list[dict[str, Any]]:
     return [
-        {"path": p, "id": _field_id(p), "label": label, "kind": kind, "optional": optional, "help": help_}
+        {"path": p, "id": _field_id(p), "label": label, "kind": kind, "optional": optional, "help": help_,
+         "options": SELECT_OPTIONS.get(p, ())}
         for p, label, kind, optional, help_ in spec
     ]
 

@@ -67,6 +67,52 @@ def test_the_lag_leaves_the_steady_state_and_adds_phase():
     assert np.angle(a.yaw_rate[1]) < np.angle(b.yaw_rate[1])  # the lagged force comes later
 
 
+@pytest.mark.parametrize("u", [8.0, 22.0])
+def test_lagged_step_equals_python_control_and_settles_on_the_steady_state(u):
+    """lagged_step_steer (scipy.signal.lsim on the lagged state space) against python-control's
+    step_response of the same system, and its end against the closed-form steady state (the lag
+    does not change it)."""
+    from pibrick.core.models.lagged import lagged_step_steer
+
+    v, d = _vehicle(0.7), math.radians(2.0)
+    t = np.linspace(0.0, 12.0, 1201)
+    st = lagged_step_steer(v, u, d, t)
+    resp = control.step_response(control.ss(*lagged_state_space(v, u)), t)
+    y = np.asarray(resp.outputs).reshape(3, t.size) * d  # (3 outputs, n) per unit step
+    np.testing.assert_allclose(st.sideslip_rad, y[0], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(st.yaw_rate_rad_s, y[1], rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(st.lateral_acceleration_mps2, y[2], rtol=1e-8, atol=1e-10)
+    ss = single_track.steady_state(v, u, d)
+    assert st.yaw_rate_rad_s[-1] == pytest.approx(ss.yaw_rate_rad_s, rel=1e-6)
+    assert st.sideslip_rad[-1] == pytest.approx(ss.sideslip_rad, rel=1e-6)
+    # every side force starts at zero: no lateral acceleration at t = 0, unlike the model without lag
+    assert st.lateral_acceleration_mps2[0] == 0.0
+    assert single_track.step_steer(v, u, d, t).lateral_acceleration_mps2[0] > 0.0
+
+
+def test_lagged_step_tends_to_the_single_track_step_as_sigma_goes_to_zero():
+    from pibrick.core.models.lagged import lagged_step_steer
+
+    t = np.linspace(0.0, 6.0, 601)
+    plain = single_track.step_steer(_vehicle(0.0), 15.0, 0.02, t).yaw_rate_rad_s
+    errs = [np.max(np.abs(lagged_step_steer(_vehicle(s), 15.0, 0.02, t).yaw_rate_rad_s - plain)) for s in (1e-2, 1e-4)]
+    assert errs[1] < 2e-2 * errs[0]  # first order in sigma: 100 x shorter, about 100 x closer
+    assert errs[1] < 1e-4 * np.max(np.abs(plain))  # sigma = 0.1 mm: a lag of sigma/u = 7 us
+
+
+def test_lagged_step_refuses_a_bad_grid_and_steer():
+    from pibrick.core.models.lagged import lagged_step_steer
+
+    v = _vehicle(0.7)
+    for t in (np.array([0.0]), np.array([0.1, 0.2, 0.3]), np.array([0.0, 0.1, 0.3]), np.array([0.0, np.nan])):
+        with pytest.raises(InvalidParameter) as e:
+            lagged_step_steer(v, 10.0, 0.02, t)
+        assert e.value.field == "t_s"
+    with pytest.raises(InvalidParameter) as e:
+        lagged_step_steer(v, 10.0, math.nan, np.linspace(0, 1, 5))
+    assert e.value.field == "steer_rad"
+
+
 def test_lagged_state_space_needs_every_relaxation_length():
     with pytest.raises(InvalidParameter, match=r"axles\[0\].relaxation_length_m must be greater than 0 m") as e:
         lagged_state_space(_vehicle(0.0), 10.0)

@@ -64,7 +64,21 @@ def test_page_config_carries_module_fields_and_poll_interval(web_client):
     assert {"Station [m]", "Steer ratio [-]", "Cornering stiffness [N/rad]", "Tandem spread [m]", "Ballast [g]"} <= {
         f["label"] for f in cfg["moduleFields"]}
     assert "tandem_drive" in cfg["moduleKinds"]
-    assert len(TRUCK_FIELDS) == 9
+    assert len(TRUCK_FIELDS) == 10
+
+
+def test_the_tyre_law_is_a_select_of_every_truck_tyre_and_linear(web_client):
+    """The truck's tyre law is chosen on the page: the truck tyre types of the core and "linear";
+    the cornering coefficient says it applies to the linear law only."""
+    from pibrick.core.estimation.tyres import TYRE_TYPES
+
+    html = web_client.get("/").text
+    select = re.search(r'<select id="f-truck-tyre"[^>]*>(.*?)</select>', html, re.DOTALL)
+    assert select is not None and 'data-path="truck.tyre"' in html
+    values = re.findall(r'<option value="([^"]+)"', select.group(1))
+    assert values == [t for t in TYRE_TYPES if not t.startswith("lego")] + ["linear"]
+    assert '<label for="f-truck-tyre">Tyre law</label>' in html
+    assert "linear tyre law only" in html
 
 
 def test_no_scene_running_hides_the_iframe(web_app, web_client):

@@ -95,6 +95,25 @@ def test_changing_a_station_updates_the_results(page, live_server):
         assert page.locator(f"{plot} path[data-series]").count() == 2
 
 
+def test_choosing_the_linear_tyre_law_enables_its_coefficient_and_changes_the_analysis(page, live_server):
+    _open_new(page, "6x2-tag")
+    assert page.input_value("#f-truck-tyre") == "truck-335-65r22.5"
+    assert page.is_disabled("#f-truck-cornering_coefficient_per_rad")  # not used by this law
+    count = _analyses(page)
+    page.select_option("#f-truck-tyre", "linear")
+    _wait_analysis_after(page, count)
+    assert page.is_enabled("#f-truck-cornering_coefficient_per_rad")
+    doc = page.evaluate("window.pibrick.state.doc")
+    assert doc["truck"]["tyre"] == "linear" and page.evaluate("document.body.dataset.dirty") == "1"
+    # the page shows the server's answer for the linear law: the estimated stiffnesses differ
+    url = f"{live_server['url']}/api/v1/configurations/analysis"
+    linear = httpx.post(url, json=doc).json()
+    tyre = httpx.post(url, json={**doc, "truck": {**doc["truck"], "tyre": "truck-335-65r22.5"}}).json()
+    assert linear["scale_model_speed_mps"] != tyre["scale_model_speed_mps"]
+    us = linear["scale_model_speed_mps"]
+    assert page.inner_text("#r-speed").startswith(f"{float(f'{us:.3g}'):g} m/s")
+
+
 def test_module_add_reorder_remove(page, live_server):
     _open_new(page, "6x2-tag")
     ids = lambda: page.evaluate("window.pibrick.state.doc.modules.map(m => m.id)")

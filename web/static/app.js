@@ -174,15 +174,26 @@
 
   function renderForm() {
     const focusId = document.activeElement && document.activeElement.id;
-    for (const input of document.querySelectorAll("#config-form input[data-path]:not([id^='f-modules-'])")) {
+    for (const input of document.querySelectorAll("#config-form [data-path]:not([id^='f-modules-'])")) {
       input.value = displayValue(getPath(S.doc, input.dataset.path), input.dataset.path);
       input.disabled = false;
     }
+    tyreLawFields();
     renderModules();
     if (focusId && $(focusId)) $(focusId).focus();
     S.clientErrors = {};
     clearErrors();
     updateState();
+  }
+
+  /** The cornering coefficient applies to the linear tyre law only: greyed out for the others. */
+  function tyreLawFields() {
+    const coeff = $("f-truck-cornering_coefficient_per_rad");
+    if (!coeff || !S.doc) return;
+    const linear = S.doc.truck.tyre === "linear";
+    coeff.disabled = !linear;
+    coeff.title = linear ? "axle stiffness per unit axle load (the linear tyre law)"
+      : "used by the linear tyre law only; the chosen tyre law estimates the stiffnesses from the axle loads";
   }
 
   function parseInput(input) {
@@ -222,6 +233,7 @@
     } else {
       delete S.clientErrors[input.id];
       setPath(S.doc, input.dataset.path, res.value);
+      if (input.dataset.path === "truck.tyre") tyreLawFields();
       const m = /^modules\.(\d+)\.(id|kind)$/.exec(input.dataset.path);
       if (m) {
         const i = Number(m[1]);

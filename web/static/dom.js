@@ -49,7 +49,7 @@
       const cfg = JSON.parse(document.body.dataset.config || "{}");
       for (const f of cfg.moduleFields || []) map[f.path] = f.label;
     } catch (err) { /* no page configuration: plain words only */ }
-    for (const input of document.querySelectorAll("input[data-path]")) {
+    for (const input of document.querySelectorAll("input[data-path], select[data-path]")) {
       const lab = document.querySelector(`label[for="${input.id}"]`);
       if (lab) map[input.dataset.path] = map[input.dataset.path.split(".").pop()] = lab.textContent.trim();
     }

@@ -15,7 +15,9 @@ Curves (docs/physics.md sections 4, 7 and 9):
   (:func:`pibrick.core.models.single_track.frequency_response`);
 * steady-state turning radius against speed on full-size axes: the full-size model's ``R(u_f)``
   and the scale model's ``k_l R_s(u_f / k_v)``;
-* step-steer responses in dimensionless time ``t u/l`` (:func:`pibrick.core.models.single_track.step_steer`);
+* step-steer responses in dimensionless time ``t u/l``, with tyre lag as the verdict's response
+  checks (:func:`pibrick.core.models.lagged.lagged_step_steer`; a vehicle with an axle without
+  relaxation length: :func:`pibrick.core.models.single_track.step_steer`, labelled so);
 * actuator length against Ackermann angle of the LEGO steering axle
   (:func:`pibrick.core.models.steering_axle.wheel_angles`) over its reachable range.
 
@@ -197,28 +199,54 @@ def _radius(m: dict) -> Figure:
     return fig
 
 
-def _step(m: dict) -> Figure:
+def _step_response(v: Any, u: float, d: float, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Yaw rate and sideslip after a step of ``d``: with tyre lag where every axle has a
+    relaxation length (as the verdict's response checks), else the model without lag; and
+    whether the lag was modelled."""
+    from pibrick.core.models.lagged import lagged_step_steer
     from pibrick.core.models.single_track import step_steer
 
+    if all(a.relaxation_length_m > 0.0 for a in v.axles):
+        resp = lagged_step_steer(v, u, d, t_s)
+        return resp.yaw_rate_rad_s, resp.sideslip_rad, True
+    resp = step_steer(v, u, d, t_s)
+    return resp.yaw_rate_rad_s, resp.sideslip_rad, False
+
+
+def _slowest_time_constant_s(v: Any, u: float) -> float:
+    """``1 / min |Re lambda|`` over the modes the step figure draws (the lagged model's when every
+    axle has a relaxation length)."""
+    from pibrick.core.models.lagged import lagged_state_space
+    from pibrick.core.models.single_track import state_space
+
+    a = lagged_state_space(v, u)[0] if all(x.relaxation_length_m > 0.0 for x in v.axles) else state_space(v, u)[0]
+    return 1.0 / max(float(np.min(np.abs(np.linalg.eigvals(a).real))), 1e-9)
+
+
+def _step(m: dict) -> Figure:
     full, lego, a = m["full"], m["lego"], m["analysis"]
     d = a.steer_rad
-    slow = min(abs(e.real) for e in (*a.full_size.eigenvalues, *a.scale_model.eigenvalues))
-    # six time constants of the slowest mode (the trucks settle within a fraction of t u/l = 1; a
-    # floor of 4 left the transient in the first few percent of the axis)
-    t_end_hat = float(np.clip(6.0 * a.full_speed_mps / (full.reference_length_m * max(slow, 1e-9)), 0.2, 60.0))
+    # six time constants of the slowest mode in dimensionless time (the tyre lag's modes
+    # included: at low speed sigma/u is the slowest), the slower of the two vehicles
+    t_end_hat = float(np.clip(max(6.0 * _slowest_time_constant_s(v, u) * u / v.reference_length_m
+                                  for v, u in ((full, a.full_speed_mps), (lego, a.scale_model_speed_mps))),
+                              0.2, 60.0))
     t_hat = np.linspace(0.0, t_end_hat, 240)
     fig = Figure(figsize=(WIDTH_IN, 2.1))
     fig.subplots_adjust(left=0.07, right=0.99, top=0.89, bottom=0.18, wspace=0.18)
     ax1, ax2 = fig.subplots(1, 2, sharex=True)
+    lagged = []
     for v, u, style, label in (
         (full, a.full_speed_mps, FULL_STYLE, "full size"),
         (lego, a.scale_model_speed_mps, LEGO_STYLE, "LEGO model"),
     ):
         ell = v.reference_length_m
-        resp = step_steer(v, u, d, t_hat * ell / u)
-        ax1.plot(t_hat, resp.yaw_rate_rad_s * ell / (u * d), label=label, **style)
-        ax2.plot(t_hat, resp.sideslip_rad / d, label=label, **style)
-    ax1.set_title(f"yaw rate  r l/(u \u03b4)  after a {math.degrees(d):g} deg step")
+        yaw, beta, lag = _step_response(v, u, d, t_hat * ell / u)
+        lagged.append(lag)
+        ax1.plot(t_hat, yaw * ell / (u * d), label=label if lag else f"{label} (no tyre lag)", **style)
+        ax2.plot(t_hat, beta / d, label=label, **style)
+    ax1.set_title(f"yaw rate  r l/(u \u03b4)  after a {math.degrees(d):g} deg step"
+                  + (", with tyre lag" if all(lagged) else ""))
     ax2.set_title("sideslip  \u03b2/\u03b4")
     for ax in (ax1, ax2):
         ax.set_xlabel("dimensionless time  t u/l")
