@@ -56,6 +56,7 @@ from pibrick.core.models.articulated import (
     CombinationSteadyState,
     CriticalSpeed,
     OffTracking,
+    continuous_phase_deg,
     critical_speed,
     frequency_response,
     kinematic_geometry,
@@ -63,7 +64,7 @@ from pibrick.core.models.articulated import (
     modal,
     steady_state,
 )
-from pibrick.core.models.vehicle import Vehicle
+from pibrick.core.models.articulated_lagged import lagged_combination_response
 from pibrick.core.similarity.checks import pi_group_checks, radius_check_name
 from pibrick.core.similarity.combination import (
     combination_scale_model_speed,
@@ -212,20 +213,45 @@ class CombinationAnalysis:
 # --------------------------------------------------------------------------------------------
 # the analysis
 # --------------------------------------------------------------------------------------------
-def _response(comb: Combination, u: float) -> DimensionlessResponse:
-    grid = np.logspace(math.log10(_BAND[0]), math.log10(_BAND[1]), _N_FREQ)
+_COMBINATION_RESPONSES = (
+    ("tractor yaw-rate response", "tractor_yaw_rate"),
+    ("trailer yaw-rate response", "trailer_yaw_rate"),
+    ("articulation response", "articulation"),
+)
+
+
+def _lagged(comb: Combination) -> bool:
+    """Whether every axle of both units has a relaxation length (the lagged model applies)."""
+    return comb.trailer.relaxation_length_m > 0.0 and all(a.relaxation_length_m > 0.0 for a in comb.tractor.axles)
+
+
+def _complex_response(comb: Combination, u: float, grid: np.ndarray) -> dict[str, np.ndarray]:
+    """Tractor yaw rate ``r_1 l_1/u``, trailer yaw rate ``r_2 l_1/u`` and articulation per rad of
+    steer at ``omega = Omega u / l_1``: with tyre lag on both units where every axle has a
+    relaxation length (:mod:`pibrick.core.models.articulated_lagged`), else without."""
     l1 = comb.tractor.reference_length_m
+    if _lagged(comb):
+        lr = lagged_combination_response(comb, u, grid * u / l1)
+        return {"tractor_yaw_rate": lr.tractor_yaw_rate * (l1 / u), "trailer_yaw_rate": lr.trailer_yaw_rate * (l1 / u),
+                "articulation": lr.articulation}
     fr = frequency_response(comb, u, grid * u / l1)
-    scale = l1 / u
-    arrays = (
-        grid,
-        fr.tractor_yaw_rate_magnitude * scale,
-        np.array(fr.tractor_yaw_rate_phase_deg),
-        fr.trailer_yaw_rate_magnitude * scale,
-        np.array(fr.trailer_yaw_rate_phase_deg),
-        np.array(fr.articulation_magnitude),
-        np.array(fr.articulation_phase_deg),
-    )
+    out = {}
+    for _, key in _COMBINATION_RESPONSES:
+        mag = np.asarray(getattr(fr, f"{key}_magnitude"))
+        if key != "articulation":
+            mag = mag * (l1 / u)
+        out[key] = mag * np.exp(1j * np.radians(np.asarray(getattr(fr, f"{key}_phase_deg"))))
+    return out
+
+
+def _response(comb: Combination, u: float) -> DimensionlessResponse:
+    """The dimensionless responses over the full band ``_BAND`` (the report's figure and the
+    gaps), with tyre lag where every axle has a relaxation length, as the verdict's checks."""
+    grid = np.logspace(math.log10(_BAND[0]), math.log10(_BAND[1]), _N_FREQ)
+    g = _complex_response(comb, u, grid)
+    arrays = [grid]
+    for key in ("tractor_yaw_rate", "trailer_yaw_rate", "articulation"):
+        arrays += [np.abs(g[key]), continuous_phase_deg(g[key])]
     for a in arrays:
         a.flags.writeable = False
     return DimensionlessResponse(*arrays)
@@ -339,7 +365,10 @@ def analyse_combination(config: Configuration, build: LegoBuild | None = None) -
         f"including the LEGO kingpin load {lt.kingpin_load_n:.2f} N.",
         "Off-tracking: kinematic low-speed model at the first-axle steer angle (R_h^2 = R_1^2 + c^2, "
         "R_2^2 = R_h^2 - L_2^2); LEGO values scaled up by k_l.",
-        f"Dimensionless responses r l_1/u and theta per rad over omega l_1/u = {_BAND[0]:g} to {_BAND[1]:g}.",
+        f"Dimensionless responses r l_1/u and theta per rad over omega l_1/u = {_BAND[0]:g} to {_BAND[1]:g}, "
+        + (f"with tyre lag (relaxation lengths {full.trailer.relaxation_length_m:g} m full size, "
+           f"{lego.trailer.relaxation_length_m * 1000:g} mm LEGO)." if _lagged(full) and _lagged(lego)
+           else "without tyre lag."),
     ]
     return CombinationAnalysis(
         full_speed_mps=u_f,
@@ -363,34 +392,25 @@ def analyse_combination(config: Configuration, build: LegoBuild | None = None) -
 # --------------------------------------------------------------------------------------------
 # the checks of the verdict (docs/physics.md section 9.8)
 # --------------------------------------------------------------------------------------------
-_COMBINATION_RESPONSES = (
-    ("tractor yaw-rate response", "tractor_yaw_rate"),
-    ("trailer yaw-rate response", "trailer_yaw_rate"),
-    ("articulation response", "articulation"),
-)
-
-
-def _complex_response(comb: Combination, u: float, grid: np.ndarray) -> dict[str, np.ndarray]:
-    l1 = comb.tractor.reference_length_m
-    fr = frequency_response(comb, u, grid * u / l1)
-    out = {}
-    for _, key in _COMBINATION_RESPONSES:
-        mag = np.asarray(getattr(fr, f"{key}_magnitude"))
-        if key != "articulation":
-            mag = mag * (l1 / u)
-        out[key] = mag * np.exp(1j * np.radians(np.asarray(getattr(fr, f"{key}_phase_deg"))))
-    return out
+def _band_limit(full: Combination, lego: Combination) -> float:
+    """The band rule on both units: the tractors' ``l_1 / sigma`` and the trailers' tyres'
+    ``l_1 / sigma_2`` (docs/physics.md section 9.9; the band is in ``omega l_1 / u``)."""
+    hi = band_limit(full.tractor, lego.tractor)
+    for comb in (full, lego):
+        if comb.trailer.relaxation_length_m > 0.0:
+            hi = min(hi, comb.tractor.reference_length_m / comb.trailer.relaxation_length_m)
+    return hi
 
 
 def combination_checks(
-    config: Configuration, ca: CombinationAnalysis, full_tractor: Vehicle, lego_tractor: Vehicle
+    config: Configuration, ca: CombinationAnalysis
 ) -> tuple[list[Check], float]:
     """The verdict's checks of a tractor-semitrailer (docs/physics.md section 9.8): every
     combination Pi group, the tractor's steady-state radius at each test speed (full size against
     ``k_l`` times the LEGO combination's at the one speed ratio) and the tractor yaw-rate, trailer
     yaw-rate and articulation responses over the band where both models hold (the band rule of
-    :mod:`pibrick.core.similarity.responses` on the tractors' relaxation lengths; the
-    combination's responses are those of the model without tyre lag). Also the band's upper end.
+    :mod:`pibrick.core.similarity.responses` on both units' relaxation lengths; with tyre lag on
+    both units, :mod:`pibrick.core.models.articulated_lagged`). Also the band's upper end.
 
     Raises
     ------
@@ -422,8 +442,9 @@ def combination_checks(
             f"tractor radius full size {abs(r_f):.4g} m, LEGO {abs(r_s):.4g} m at {u_s:.3f} m/s, scaled up {abs(pred):.4g} m "
             f"({dev:+.1%})",
         ))
-    hi = band_limit(full_tractor, lego_tractor)
+    hi = _band_limit(full, lego)
     grid = band_grid(hi)
+    lag = "with tyre lag" if _lagged(full) and _lagged(lego) else "without tyre lag"
     worst: dict[str, tuple[float, float, float]] = {}
     for u_f in speeds:
         gf = _complex_response(full, u_f, grid)
@@ -437,7 +458,7 @@ def combination_checks(
         gap, at, u_f = worst[name]
         checks.append(Check(
             name, "response", 100.0 * gap, False,
-            f"largest gap {gap:.1%} at omega l_1/u = {at:.3g} ({u_f:.2f} m/s full size), without tyre lag, over "
+            f"largest gap {gap:.1%} at omega l_1/u = {at:.3g} ({u_f:.2f} m/s full size), {lag}, over "
             f"omega l_1/u = 0.01 to {hi:.3g}",
         ))
     return checks, hi

@@ -136,7 +136,7 @@ def configuration_signoff(
     else:
         ratio = ca.scale_model_speed_mps / ca.full_speed_mps
         a = analyse_pair(pair, u_f, steer, speed_ratio=ratio)
-        checks, hi = combination_checks(config, ca, full, build.vehicle)
+        checks, hi = combination_checks(config, ca)
         groups = ca.pi_groups
     verdict = verdict_from_checks(checks, tol, uncertainty_computed=bool(spreads), band_note=f" up to omega l/u = {hi:.2g}")
     return Signoff(a, ca, build, full, tuple(str(n) for n in full_notes), ratio, tuple(groups), verdict, hi, spreads)

@@ -253,7 +253,8 @@ def combination_from_configuration(config: Configuration) -> tuple[Combination, 
             f"(axle group load shared equally) = {c2[0] / 1000.0:.1f} kN/rad per axle ({law2})"
         )
     try:
-        trailer = Semitrailer(tr.name, tr.mass_kg, tr.yaw_inertia_kgm2, d, tr.axle_offsets_m, c2)
+        trailer = Semitrailer(tr.name, tr.mass_kg, tr.yaw_inertia_kgm2, d, tr.axle_offsets_m, c2,
+                              truck_tyre(config).relaxation_length_m)
     except InvalidParameter as err:  # pragma: no cover - the Trailer was validated already
         raise with_prefix(err, "trailer") from None
     return Combination(tractor, s_h, trailer), tuple(notes)

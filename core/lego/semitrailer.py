@@ -208,7 +208,8 @@ def lego_semitrailer(config: Configuration, build: LegoBuild | None = None) -> L
     kingpin_n, per_axle = _trailer_loads(mp.mass_kg, d, e_m)
     c2 = tuple(float(v) for v in axle_cornering_stiffness(per_axle, LEGO_TYRE, LEGO_TYRES_PER_AXLE))
     semi = Semitrailer(
-        f"{tr.name} (LEGO 1:{k:g})", mp.mass_kg, mp.yaw_inertia_kgm2, d, tuple(float(v) for v in e_m), c2
+        f"{tr.name} (LEGO 1:{k:g})", mp.mass_kg, mp.yaw_inertia_kgm2, d, tuple(float(v) for v in e_m), c2,
+        LEGO_TYRE.relaxation_length_m,
     )
     return LegoSemitrailer(
         kingpin_station_mm=kingpin_mm,

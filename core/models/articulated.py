@@ -123,6 +123,7 @@ __all__ = [
     "KinematicResponse",
     "OffTracking",
     "Semitrailer",
+    "continuous_phase_deg",
     "critical_speed",
     "frequency_response",
     "kinematic_geometry",
@@ -169,6 +170,10 @@ class Semitrailer:
     cornering_stiffness_n_per_rad : sequence of float
         ``C_2,j`` per axle (both wheels), N/rad, > 0; one per axle. Trailer axles are rigid
         (steer ratio 0).
+    relaxation_length_m : float
+        ``sigma_2``: lateral relaxation length of the trailer's tyres, m, 0 to 100 (0: the side
+        forces follow the slip at once). Only the lagged model uses it
+        (:mod:`pibrick.core.models.articulated_lagged`).
     """
 
     name: str
@@ -177,6 +182,7 @@ class Semitrailer:
     cog_offset_m: float
     axle_offsets_m: tuple[float, ...]
     cornering_stiffness_n_per_rad: tuple[float, ...]
+    relaxation_length_m: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "name", str(self.name))
@@ -219,6 +225,12 @@ class Semitrailer:
             )
         object.__setattr__(self, "axle_offsets_m", offsets)
         object.__setattr__(self, "cornering_stiffness_n_per_rad", cs)
+        sigma = require_finite(self.relaxation_length_m, "relaxation_length_m")
+        if not 0.0 <= sigma <= 100.0:
+            raise InvalidParameter(
+                f"relaxation_length_m must lie within 0 to 100 m, got {sigma:g} m", "relaxation_length_m", 100.0
+            )
+        object.__setattr__(self, "relaxation_length_m", sigma)
 
     @property
     def n_axles(self) -> int:
@@ -815,7 +827,9 @@ class CombinationFrequencyResponse:
     articulation_phase_deg: np.ndarray
 
 
-def _phase_deg(g: np.ndarray) -> np.ndarray:
+def continuous_phase_deg(g: np.ndarray) -> np.ndarray:
+    """The phase of complex responses along frequency in degrees: unwrapped, the first value in
+    (-180, 180]."""
     ph = np.unwrap(np.angle(g))
     shift = 2.0 * np.pi * np.ceil((ph[0] - np.pi) / (2.0 * np.pi))
     return np.degrees(ph - shift)
@@ -857,7 +871,7 @@ def frequency_response(
     g_r2 = g_r1 - x[:, THETA_DOT]
     out = [w.copy()]
     for g in (g_beta, g_r1, g_r2, g_th):
-        out += [np.abs(g), _phase_deg(g)]
+        out += [np.abs(g), continuous_phase_deg(g)]
     for a in out:
         a.flags.writeable = False
     return CombinationFrequencyResponse(*out)

@@ -151,18 +151,22 @@ def test_steady_state_and_stability_at_the_test_speed(result):
         assert ss.articulation_rad == pytest.approx(r.off_tracking.articulation_rad, rel=0.03)
 
 
-def test_dimensionless_responses_match_the_state_space_transfer_function(result):
+def test_dimensionless_responses_match_the_lagged_state_space_transfer_function(result):
+    """The responses the report draws and the gaps come from (with tyre lag, as the verdict's
+    checks) against python-control's frequency response of the lagged state space."""
+    import control
+    from pibrick.core.models.articulated_lagged import lagged_combination_state_space
+
     for r in (result.full_size, result.scale_model):
-        a, b = ar.state_space(r.combination, r.speed_mps)
         l1, u = r.tractor_reference_length_m, r.speed_mps
         w = r.response.dimensionless_frequency * u / l1
-        c = np.array([[0.0, 1.0, 0.0, 0.0], [0.0, 1.0, 0.0, -1.0], [0.0, 0.0, 1.0, 0.0]])
-        # G(j w) = C (j w I - A)^-1 B of the first-order form A = M^-1 K
-        x = np.array([np.linalg.solve(1j * wk * np.eye(4) - a, b) for wk in w])
-        for row, mag in zip(c, ("tractor_yaw_rate", "trailer_yaw_rate", "articulation")):
-            h = x @ row
+        h = control.frequency_response(control.ss(*lagged_combination_state_space(r.combination, u)), w).frdata
+        for k, mag in ((1, "tractor_yaw_rate"), (2, "trailer_yaw_rate"), (3, "articulation")):
             scale = l1 / u if mag != "articulation" else 1.0
-            np.testing.assert_allclose(getattr(r.response, f"{mag}_magnitude"), np.abs(h) * scale, rtol=1e-8)
+            np.testing.assert_allclose(getattr(r.response, f"{mag}_magnitude"), np.abs(h[k, 0]) * scale, rtol=1e-8)
+            phase = np.degrees(np.unwrap(np.angle(h[k, 0])))
+            diff = np.radians(getattr(r.response, f"{mag}_phase_deg") - phase)
+            np.testing.assert_allclose((diff + np.pi) % (2 * np.pi) - np.pi, 0.0, atol=1e-8)  # up to whole turns
 
 
 def test_response_gaps_are_the_largest_gaps(result):
@@ -199,10 +203,14 @@ def test_light_trailer_leaves_the_full_size_tractor_as_the_single_track_model(co
     ref = st.steady_state(tractor, u, d)
     assert res.full_size.steady_state.yaw_rate_rad_s == pytest.approx(ref.yaw_rate_rad_s, rel=1e-5)
     assert res.full_size.steady_state.sideslip_rad == pytest.approx(ref.sideslip_rad, rel=1e-5)
-    fr = st.frequency_response(tractor, u, res.full_size.response.dimensionless_frequency * u / tractor.reference_length_m)
+    # the responses have tyre lag on both units: the tractor's is the lagged single-track model's
+    # (core.models.lagged, the complex-stiffness closed form), a construction of its own
+    from pibrick.core.models.lagged import lagged_responses
+
+    lr = lagged_responses(tractor, u, res.full_size.response.dimensionless_frequency * u / tractor.reference_length_m)
     np.testing.assert_allclose(
         res.full_size.response.tractor_yaw_rate_magnitude,
-        fr.yaw_rate_magnitude * tractor.reference_length_m / u,
+        np.abs(lr.yaw_rate) * tractor.reference_length_m / u,
         rtol=1e-4,
     )
 
