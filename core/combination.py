@@ -71,7 +71,7 @@ from pibrick.core.similarity.combination import (
     compare_combination_pi_groups,
 )
 from pibrick.core.similarity.groups import PiComparison
-from pibrick.core.similarity.responses import band_grid, band_limit, response_gaps_arrays
+from pibrick.core.similarity.responses import BAND_HIGH, band_grid, band_limit, response_gaps_arrays
 from pibrick.core.similarity.verdict import Check
 
 __all__ = [
@@ -184,7 +184,8 @@ class CombinationAnalysis:
     lego_critical_speed_scaled_up_mps : float or None
         ``k_v`` times the LEGO critical speed.
     response_gaps : tuple of ResponseGap
-        For ``tractor_yaw_rate``, ``trailer_yaw_rate`` and ``articulation``.
+        For ``tractor_yaw_rate``, ``trailer_yaw_rate`` and ``articulation``, over the band where
+        both models hold (``omega l_1/u`` up to ``band_high``).
     ballast_to_match_mass_ratio_g : float
         Mass to add to the LEGO trailer at its CoG so that ``Pi_m,2`` matches (0 if it is
         already heavy enough).
@@ -208,6 +209,7 @@ class CombinationAnalysis:
     ballast_to_match_mass_ratio_g: float
     notes: tuple[str, ...]
     assumptions: tuple[str, ...]
+    band_high: float = BAND_HIGH
 
 
 # --------------------------------------------------------------------------------------------
@@ -337,10 +339,12 @@ def analyse_combination(config: Configuration, build: LegoBuild | None = None) -
     res_f = _result(full, u_f, steer, FULL_SIZE_MAX_CRITICAL_SPEED_MPS, notes, "full size")
     res_s = _result(lego, u_s, steer, FULL_SIZE_MAX_CRITICAL_SPEED_MPS / k_v, notes, "LEGO model")
     rf, rs = res_f.response, res_s.response
-    grid = rf.dimensionless_frequency
+    hi = _band_limit(full, lego)
+    band = rf.dimensionless_frequency <= hi * (1.0 + 1e-12)  # the gaps over the band where both models hold
+    grid = rf.dimensionless_frequency[band]
     gaps = tuple(
-        _gap(name, grid, getattr(rf, f"{name}_magnitude"), getattr(rf, f"{name}_phase_deg"),
-             getattr(rs, f"{name}_magnitude"), getattr(rs, f"{name}_phase_deg"))
+        _gap(name, grid, getattr(rf, f"{name}_magnitude")[band], getattr(rf, f"{name}_phase_deg")[band],
+             getattr(rs, f"{name}_magnitude")[band], getattr(rs, f"{name}_phase_deg")[band])
         for name in ("tractor_yaw_rate", "trailer_yaw_rate", "articulation")
     )
     ratio_f = full.trailer.mass_kg / full.tractor.mass_kg
@@ -386,6 +390,7 @@ def analyse_combination(config: Configuration, build: LegoBuild | None = None) -
         ballast_to_match_mass_ratio_g=ballast_g,
         notes=tuple(full_notes),
         assumptions=tuple(assumptions + notes),
+        band_high=hi,
     )
 
 
@@ -442,7 +447,7 @@ def combination_checks(
             f"tractor radius full size {abs(r_f):.4g} m, LEGO {abs(r_s):.4g} m at {u_s:.3f} m/s, scaled up {abs(pred):.4g} m "
             f"({dev:+.1%})",
         ))
-    hi = _band_limit(full, lego)
+    hi = ca.band_high
     grid = band_grid(hi)
     lag = "with tyre lag" if _lagged(full) and _lagged(lego) else "without tyre lag"
     worst: dict[str, tuple[float, float, float]] = {}

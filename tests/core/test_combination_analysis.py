@@ -169,11 +169,19 @@ def test_dimensionless_responses_match_the_lagged_state_space_transfer_function(
             np.testing.assert_allclose((diff + np.pi) % (2 * np.pi) - np.pi, 0.0, atol=1e-8)  # up to whole turns
 
 
-def test_response_gaps_are_the_largest_gaps(result):
+def test_response_gaps_are_the_largest_gaps_over_the_band(result):
+    """The gaps over the band where both models hold (the verdict's band rule: omega l_1/u up to
+    min(10, l_1/sigma) over both units, here l_1/0.7 m for the full-size tractor's wheelbase)."""
     rf, rs = result.full_size.response, result.scale_model.response
+    l1 = result.full_size.combination.tractor.reference_length_m
+    assert result.band_high == pytest.approx(min(10.0, l1 / 0.7, result.scale_model.combination.tractor.reference_length_m
+                                                 / 0.030), rel=1e-12)
+    band = rf.dimensionless_frequency <= result.band_high * (1 + 1e-12)
+    assert 0 < band.sum() < band.size
     for g in result.response_gaps:
-        mf, ms = getattr(rf, f"{g.output}_magnitude"), getattr(rs, f"{g.output}_magnitude")
+        mf, ms = getattr(rf, f"{g.output}_magnitude")[band], getattr(rs, f"{g.output}_magnitude")[band]
         assert g.magnitude == pytest.approx(float(np.max(np.abs(ms - mf) / mf)))
+        assert g.magnitude_at <= result.band_high * (1 + 1e-12)
         assert 0.0 <= g.phase_deg <= 180.0
 
 

@@ -51,6 +51,7 @@ def trailer_figure(ca: Any) -> Figure:
         axs[1, 1].plot(w, resp.trailer_yaw_rate_phase_deg, **style)
     for ax in axs.flat:
         log_x(ax, (0.01, 0.1, 1.0, 10.0))
+        ax.axvline(ca.band_high, color="#555555", linewidth=0.8, linestyle=":")  # the band's end (the verdict's)
     axs[0, 0].set_title("articulation  \u03b8 per rad of steer")
     axs[0, 1].set_title("trailer yaw rate  r\u2082 l\u2081/u per rad of steer")
     axs[0, 0].set_ylabel("magnitude")
