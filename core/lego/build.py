@@ -38,9 +38,20 @@ Frame
     at every second hole except the holes a module's pin goes into (``rail`` placements of
     ``modules.json``: axle carriers from below, deck modules from above) and the end holes; a
     9-hole beam across under each end of the rails is pinned into their end holes (two pins).
+Drive motor
+    A drive axle's EV3 large motor lies across the chassis on its side on top of the rails, a long
+    pin into each rail beside it, at the place nearest its axle where no EV3 brick, battery box or
+    fifth wheel stands (:func:`drive_motor_place_mm`); it drives the axle through a shaft along
+    the chassis (its gears are not in the BOM). Where those modules cover the rails from around
+    the axle to the frame's rear end (a tractor's EV3 brick and fifth wheel over its drive axle,
+    the ``tractor-semitrailer`` preset), the rails are lengthened at the rear by the fewest holes
+    that give the motor a place behind the rearmost of them (:func:`_motor_extension_holes`): the
+    LEGO frame then ends behind the scaled chassis (48 mm, 1.2 m full-size, on that preset), and
+    its extra beams and pins count in the mass properties.
 Mass properties
-    Each module is a solid box (its ``box_mm``) at its LEGO station, each frame beam a box along
-    its rail, pins point masses, multiplexers point masses at the EV3 brick:
+    Each module is a solid box (its ``box_mm``) at its LEGO station (a drive axle's motor
+    included, wherever it sits), each frame beam a box along its rail, pins point masses,
+    multiplexers point masses at the EV3 brick:
     :func:`~pibrick.core.estimation.mass.mass_properties` (docs/physics.md section 11). Part masses are
     estimates (``parts.json``).
 Scale-model tyres
@@ -652,9 +663,10 @@ def _decompose(holes: int, forbidden: frozenset[int]) -> tuple[int, ...] | None:
     return tuple(reversed(seq))
 
 
-#: Half the length along the chassis of a drive axle's motor group (the EV3 large motor across the
-#: chassis on its side is 55.2 mm wide, its long pins 4 mm beyond each side), mm.
-_MOTOR_HALF_MM = 32.0
+#: Half the length along the chassis of a drive axle's motor group, mm: the EV3 large motor across
+#: the chassis on its side is 55.2 mm wide, its long pins (6.4 mm across) stand 32 mm either side of
+#: its middle, so the group reaches 35.2 mm; 36 mm keeps the pins clear of a neighbouring deck module.
+_MOTOR_HALF_MM = 36.0
 #: Modules whose footprint the drive motor keeps clear of. Ballast trays are not among them: the
 #: similarity optimiser places trays with a fast model in which a tray adds its mass and takes
 #: its rail holes but moves nothing else, so a tray may stand over a motor (a known gap of the
@@ -674,28 +686,60 @@ def drive_motor_place_mm(
     placed: tuple[PlacedModule, ...], pm: PlacedModule, rail_holes: tuple[int, int] | None = None
 ) -> float | None:
     """Where a drive axle's motor group (``group`` ``"motor"`` placements) sits along the chassis
-    relative to the axle, mm: the offset nearest the axle, on the 8 mm grid within 160 mm, whose
+    relative to the axle, mm: the offset nearest the axle on the 8 mm grid (ties: rearward) whose
     group (:data:`_MOTOR_HALF_MM` each side) clears every module of :data:`_DECK_ABOVE` (EV3 brick,
     battery box, fifth wheel: their footprints; the motor, 40 mm tall, fits under a
-    semitrailer's frame, :data:`~pibrick.core.lego.semitrailer.TRAILER_FRAME_LIFT_MM`), and whose long pins do not meet
-    the carrier's pins in a rail hole, nor leave the rails (``rail_holes``: the first and the last
-    hole, station / 8 mm; None: not checked). None when no offset clears them. Other modules: 0."""
+    semitrailer's frame, :data:`~pibrick.core.lego.semitrailer.TRAILER_FRAME_LIFT_MM`), and whose
+    long pins do not meet another module's pin in a rail hole (the axle carriers pin up into the
+    rails from below), nor the end holes (the end beams' pins), nor leave the rails
+    (``rail_holes``: the first and the last hole, station / 8 mm; the search runs over the whole
+    rail. None: the rails are not checked and the search stays within 160 mm of the axle). None
+    when no offset clears them (:func:`lego_build` lengthens the frame so that one does,
+    :func:`_motor_extension_holes`). Other modules: 0."""
     if pm.kind != ModuleKind.DRIVE_AXLE:
         return 0.0
     blocked = [p.extent_mm for p in placed if p.kind in _DECK_ABOVE and p.index != pm.index]
-    carrier_holes = {round(pl.x_mm / STUD_MM) for pl in pm.spec.placements if pl.rail and pl.group is None}
     pin_holes = [round(pl.x_mm / STUD_MM) for pl in pm.spec.placements if pl.rail and pl.group == "motor"]
-    for k in sorted(range(-20, 21), key=lambda k: (abs(k), -k)):
-        if any(h + k in carrier_holes for h in pin_holes):
+    hole_axle = round(pm.station_mm / STUD_MM)
+    taken = set()  # rail holes other pins go into: every module's own pins, the motor's apart
+    for p in placed:
+        for pl in p.spec.placements:
+            if pl.rail and pl.group is None:
+                base = p.station_mm if pl.axle is None else p.axle_stations_mm[pl.axle]
+                taken.add(round((base + pl.x_mm) / STUD_MM))
+    if rail_holes is None:
+        ks = range(-20, 21)
+    else:
+        ks = range(rail_holes[0] - hole_axle - min(pin_holes), rail_holes[1] - hole_axle - max(pin_holes) + 1)
+    for k in sorted(ks, key=lambda k: (abs(k), -k)):
+        holes = [hole_axle + k + h for h in pin_holes]
+        if any(j in taken for j in holes):
             continue
-        hole0 = round(pm.station_mm / STUD_MM) + k
-        if rail_holes is not None and any(not rail_holes[0] <= hole0 + h <= rail_holes[1] for h in pin_holes):
+        if rail_holes is not None and any(not rail_holes[0] < j < rail_holes[1] for j in holes):
             continue
         lo = pm.station_mm + k * STUD_MM - _MOTOR_HALF_MM
         hi = pm.station_mm + k * STUD_MM + _MOTOR_HALF_MM
         if all(hi <= a or lo >= b for a, b in blocked):
             return k * STUD_MM
     return None
+
+
+def _motor_extension_holes(placed: tuple[PlacedModule, ...], rail_holes: tuple[int, int]) -> int:
+    """Holes to add at the rear of rails from ``rail_holes`` (first, last) so that every drive
+    axle's motor finds a place on them (:func:`drive_motor_place_mm`): 0 when each one does on the
+    rails as they are; else the fewest that make one. Where the deck modules cover the rails over
+    and around a drive axle up to the frame's rear end (a tractor's EV3 brick and fifth wheel), the
+    motor then sits on the rails' lengthened rear end, behind the rearmost deck module, and drives
+    its axle through a shaft along the chassis (not in the BOM, like its gears)."""
+    drives = [p for p in placed if p.kind == ModuleKind.DRIVE_AXLE]
+    first, last = rail_holes
+    # the motor's group just behind the rearmost deck module, its pins clear of the end hole: enough
+    ends = [p.extent_mm[1] for p in placed if p.kind in _DECK_ABOVE]
+    reach = max([last, *(math.ceil((e + 2 * _MOTOR_HALF_MM) / STUD_MM) + 4 for e in ends)])
+    for extra in range(reach - last + 1):
+        if all(drive_motor_place_mm(placed, p, (first, last + extra)) is not None for p in drives):
+            return extra
+    return 0  # pragma: no cover - the rails reaching past every deck module leave a place
 
 
 def _rail_pin_holes(placed: tuple[PlacedModule, ...], rail_holes: tuple[int, int] | None = None) -> frozenset[int]:
@@ -711,13 +755,10 @@ def _rail_pin_holes(placed: tuple[PlacedModule, ...], rail_holes: tuple[int, int
     return frozenset(out)
 
 
-def _frame(config: Configuration, k: float, placed: tuple[PlacedModule, ...] = ()) -> Frame:
-    t = config.truck
-    target_front = t.chassis_front_station_m * 1000.0 / k
-    target_rear = t.chassis_rear_station_m * 1000.0 / k
-    j0 = round(target_front / STUD_MM)
-    j1 = round(target_rear / STUD_MM)
-    holes = max(j1 - j0 + 1, 3)
+def _layers(holes: int) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    """Beam lengths of a rail's inner and outer layer for ``holes`` holes (module docstring, Frame):
+    the inner layer the fewest beams (one hole more if no sum fits), the outer layer's joints
+    staggered against it."""
     inner = _decompose_unconstrained(holes)
     if inner is None:
         holes += 1
@@ -725,6 +766,24 @@ def _frame(config: Configuration, k: float, placed: tuple[PlacedModule, ...] = (
     assert inner is not None  # every count >= 5 and 3 itself is a sum of odd lengths 3..15
     joints = frozenset(itertools.accumulate(inner[:-1]))
     outer = _decompose(holes, joints) or _decompose(holes + 1, joints) or inner
+    return inner, outer
+
+
+def _frame(config: Configuration, k: float, placed: tuple[PlacedModule, ...] = ()) -> Frame:
+    t = config.truck
+    target_front = t.chassis_front_station_m * 1000.0 / k
+    target_rear = t.chassis_rear_station_m * 1000.0 / k
+    j0 = round(target_front / STUD_MM)
+    j1 = round(target_rear / STUD_MM)
+    holes = max(j1 - j0 + 1, 3)
+    inner, outer = _layers(holes)
+    holes = sum(inner)
+    # a drive motor the deck modules leave no place on the rails gets one on their lengthened rear end
+    extra = _motor_extension_holes(placed, (j0, j0 + max(sum(inner), sum(outer)) - 1))
+    if extra:
+        holes = max(sum(inner), sum(outer)) + extra
+        inner, outer = _layers(holes)
+        holes = sum(inner)
     beam_part = dict(FRAME_BEAMS)
     beams: list[FrameBeam] = []
     for side, sign in (("left", -1.0), ("right", 1.0)):

@@ -7,7 +7,7 @@ from pibrick.core.config.configuration import Module, ModuleKind
 from pibrick.core.config.presets import preset_configuration, preset_ids
 from pibrick.core.errors import InvalidParameter
 from pibrick.core.lego import geometry as g
-from pibrick.core.lego.build import FRAME_RAIL_OFFSET_MM, lego_build
+from pibrick.core.lego.build import FRAME_RAIL_OFFSET_MM, drive_motor_offset_mm, lego_build
 from pibrick.core.lego.catalogue import module_specs, part
 
 SPECS = module_specs()
@@ -77,12 +77,22 @@ def test_steps_account_for_every_part(spec):
 @pytest.mark.parametrize("pid", preset_ids())
 def test_modules_lie_within_their_footprint(pid):
     b = lego_build(preset_configuration(pid))
+    holes = (round((b.frame.front_mm + 4.0) / 8.0), round((b.frame.rear_mm - 4.0) / 8.0))
     for (mid, off, prims), pm in zip(g.build_primitives(b), b.modules):
         assert mid == pm.id
         lo_x, hi_x = pm.extent_mm[0] - pm.station_mm, pm.extent_mm[1] - pm.station_mm
-        for p in prims:
+        motor = drive_motor_offset_mm(b.modules, pm, holes)
+        groups = [pl.group for pl in pm.spec.placements]
+        for j, p in enumerate(prims):
             if p.part in g.FLEXIBLE_PARTS:
                 continue  # LDraw's EV3 cable is a fixed 66 mm coil, wider than a 48 mm axle footprint
+            if j < len(groups) and groups[j] == "motor":
+                # a drive motor's group (the motor 55.2 mm, its 6.4 mm long pins 32 mm either side of its
+                # middle: 35.2 mm) where build.drive_motor_offset_mm puts it: 88 mm behind its axle on
+                # tractor-semitrailer
+                lo, hi = g.primitive_bounds(p)
+                assert motor - 35.2 - 1e-9 <= lo[0] and hi[0] <= motor + 35.2 + 1e-9, (mid, p)
+                continue
             lo, hi = g.primitive_bounds(p)
             # laterally within the module width (catalogue width_mm)
             assert -pm.spec.width_mm / 2 - 1e-9 <= lo[1] and hi[1] <= pm.spec.width_mm / 2 + 1e-9, (mid, p)
@@ -90,9 +100,8 @@ def test_modules_lie_within_their_footprint(pid):
                 # the wheels define the axle footprint (43.2 mm tyre in 48 mm): exactly inside
                 assert lo_x - 1e-9 <= lo[0] and hi[0] <= hi_x + 1e-9, (mid, p)
             else:
-                # parts overhang the footprint by at most 7 studs: the drive motor moves along the
-                # rails to where no deck module sits above them (build.drive_motor_offset_mm), the
-                # steering carrier (56 mm) and the EV3 rails (120 mm for a 112 mm footprint); measured
+                # parts overhang the footprint by at most 7 studs: the steering carrier (56 mm) and the
+                # EV3 rails (120 mm for a 112 mm footprint); measured
                 assert lo_x - 56.0 - 1e-9 <= lo[0] and hi[0] <= hi_x + 56.0 + 1e-9, (mid, p)
 
 

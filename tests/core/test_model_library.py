@@ -12,7 +12,9 @@ without a library file from the MPD itself; the checks are in ``model_checks.py`
 * every part's library title is its catalogue name.
 
 All five presets, a configuration with a pusher axle and a tandem, and hypothesis-generated
-variants of module kinds and stations (the ones the layout check accepts).
+variants of module kinds and stations (the ones the layout check accepts), tractors with a fifth
+wheel and a semitrailer among them. Every drive motor finds a place on the rails, on their
+lengthened rear end where the deck modules cover them (build.drive_motor_place_mm).
 """
 
 from __future__ import annotations
@@ -29,11 +31,6 @@ from pibrick.core.config.presets import preset_configuration, preset_ids
 from pibrick.core.errors import PibrickError
 from pibrick.core.lego.build import drive_motor_place_mm, lego_build
 
-#: Presets whose drive motor finds no free place on the rails (measured): tractor-semitrailer's EV3
-#: brick (-8..104 mm) and fifth wheel (116..172 mm) cover the frame over the drive axle (120 mm)
-#: and the frame ends at 204 mm, so the motor stays over its axle, under the fifth wheel's beams.
-_MOTOR_BLOCKED = {"tractor-semitrailer"}
-
 
 def _axle_span_ldu(config) -> tuple[float, float]:
     b = lego_build(config)
@@ -48,10 +45,9 @@ def _motor_has_room(config) -> bool:
     return all(drive_motor_place_mm(b.modules, pm, holes) is not None for pm in b.modules)
 
 
-def _check(config, library, devices: bool = True) -> None:
+def _check(config, library) -> None:
+    assert _motor_has_room(config)
     parts = mc.placed_model(ldraw.mpd(config), library)
-    if not devices:  # only the drive motors may overlap, and only when they found no room
-        assert {o.split()[0] for o in mc.device_overlaps(parts)} <= {"95658"}
     first, last = _axle_span_ldu(config)
     assert mc.title_problems(parts, library) == []
     assert mc.wheel_problems(parts) == []
@@ -59,22 +55,25 @@ def _check(config, library, devices: bool = True) -> None:
     comps = mc.contact_components(parts)
     loose = [[(p.number, tuple(((p.lo + p.hi) / 2).round(1))) for p in c] for c in sorted(comps, key=len)[:-1]]
     assert len(comps) == 1, f"{len(comps)} pieces; apart from the largest: {loose}"
-    if devices:
-        assert mc.device_overlaps(parts) == []
+    assert mc.device_overlaps(parts) == []
 
 
 @pytest.mark.parametrize("pid", preset_ids())
 def test_preset_model_with_the_real_library(ldraw_library, pid):
-    c = preset_configuration(pid)
-    assert _motor_has_room(c) == (pid not in _MOTOR_BLOCKED)
-    _check(c, ldraw_library, devices=pid not in _MOTOR_BLOCKED)
+    _check(preset_configuration(pid), ldraw_library)
 
 
-@pytest.mark.parametrize("pid", sorted(_MOTOR_BLOCKED))
-@pytest.mark.xfail(strict=True, reason="the drive motor has no free place on the rails in this preset (see _MOTOR_BLOCKED)")
-def test_preset_drive_motor_clear_of_the_beams(ldraw_library, pid):
-    parts = mc.placed_model(ldraw.mpd(preset_configuration(pid)), ldraw_library)
-    assert mc.device_overlaps(parts) == []
+def test_tractor_semitrailer_motor_behind_the_fifth_wheel_on_the_lengthened_rails():
+    # the EV3 brick (-8..104 mm) and the fifth wheel (116..172 mm) cover the rails over the drive
+    # axle (120 mm) and the frame ends at 204 mm: the motor group (64 mm: the motor 55.2 mm, its long
+    # pins 4 mm beyond each side) goes just behind the fifth wheel, centred at 208 mm (11 studs
+    # behind the axle), its pins in holes 176 and 240 mm; 240 mm may not be the end hole (the end
+    # beam's pin), so the rails get 6 holes more (last hole 248 mm)
+    b = lego_build(preset_configuration("tractor-semitrailer"))
+    drive = next(pm for pm in b.modules if pm.kind == ModuleKind.DRIVE_AXLE)
+    assert drive_motor_place_mm(b.modules, drive, (-5, 31)) == 88.0
+    assert (b.frame.front_mm, b.frame.rear_mm, b.frame.holes) == (-44.0, 252.0, 37)
+    assert b.frame.target_rear_mm == 200.0
 
 
 def _pusher_and_tandem():
@@ -125,9 +124,41 @@ def test_generated_variants_with_the_real_library(ldraw_library, base, kind, sta
         lego_build(config)
     except PibrickError:
         assume(False)  # a configuration or layout the configurator rejects
-    # where deck modules cover the rails around a drive axle its motor has no free place (known,
-    # unfinished: the motor then stays over its axle, see _MOTOR_BLOCKED); everything else holds
-    _check(config, ldraw_library, devices=_motor_has_room(config))
+    _check(config, ldraw_library)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    base=hst.sampled_from(["tractor-semitrailer", "4x2-tractor", "6x2-tag"]),
+    gap=hst.floats(min_value=0.0, max_value=1.5),
+    shift=hst.floats(min_value=-0.4, max_value=0.4),
+    longer=hst.booleans(),
+    battery=hst.booleans(),
+)
+def test_generated_tractors_with_a_fifth_wheel_with_the_real_library(ldraw_library, base, gap, shift, longer, battery):
+    """Tractors with a fifth wheel and the preset's semitrailer: the EV3 brick moved, the fifth
+    wheel ``gap`` m behind it, a longer chassis or not, a battery box behind the fifth wheel or not
+    (the deck modules then may cover the rails over and around the drive axle, as on the preset)."""
+    c = preset_configuration(base)
+    k = lego_build(c).length_scale
+    trailer = preset_configuration("tractor-semitrailer").trailer
+    brick = next(m for m in c.modules if m.kind == ModuleKind.EV3_BRICK)
+    # deck modules touch at (112 + 56) / 2 mm between the brick's and the fifth wheel's centres
+    fifth = brick.station_m + shift + 0.084 * k + gap
+    mods = tuple(
+        dataclasses.replace(m, station_m=m.station_m + shift) if m.kind == ModuleKind.EV3_BRICK else m
+        for m in c.modules
+        if m.kind != ModuleKind.FIFTH_WHEEL
+    ) + (Module("fifth", ModuleKind.FIFTH_WHEEL, fifth),)
+    if battery:  # touching the fifth wheel at (56 + 72) / 2 mm
+        mods += (Module("batt", ModuleKind.BATTERY, fifth + 0.064 * k),)
+    truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + (1.0 if longer else 0.0))
+    try:
+        config = dataclasses.replace(c, truck=truck, modules=mods, trailer=trailer)
+        lego_build(config)
+    except PibrickError:
+        assume(False)  # a configuration or layout the configurator rejects
+    _check(config, ldraw_library)
 
 
 # ------------------------------------------------------------------------------------------------
