@@ -7,7 +7,9 @@ without a library file from the MPD itself; the checks are in ``model_checks.py`
 * every tyre and rim turns about the lateral axis on a coaxial Technic axle through it;
 * the straight beams along the chassis make two rails, one each side, spanning the wheelbase;
 * the parts' contact graph (boxes of their real triangles within 2 LDU = 0.8 mm; cables left
-  out) is one piece;
+  out) is one piece; for two presets also with the real triangles (two triangles within 2 LDU
+  or crossing), which finds the semitrailer held only where its rails rest on the drive motor
+  (a strict xfail);
 * no EV3 brick or motor overlaps a beam;
 * every part's library title is its catalogue name.
 
@@ -159,6 +161,52 @@ def test_generated_tractors_with_a_fifth_wheel_with_the_real_library(ldraw_libra
     except PibrickError:
         assume(False)  # a configuration or layout the configurator rejects
     _check(config, ldraw_library)
+
+
+# ------------------------------------------------------------------------------------------------
+# the contact graph from the parts' real triangles (model_checks.meshes_meet): a few seconds a model,
+# so for two presets; the boxes above (a part's box is its oriented box: every placement permutes
+# axes) also join parts whose boxes touch where their shapes do not (an axle in a frame's opening)
+# ------------------------------------------------------------------------------------------------
+def test_triangle_pair_distance_of_hand_made_triangles():
+    import numpy as np
+
+    a = np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]])
+    # the same triangle 3 above: 3 (vertex above the face)
+    assert mc.triangle_pair_distance(a, a + [0.0, 0.0, 3.0]) == pytest.approx([3.0])
+    # a triangle with an edge through a's face at (0.2, 0.2, 0): crossing, 0
+    through = np.array([[[0.2, 0.2, -1.0], [0.2, 0.2, 1.0], [5.0, 5.0, 1.0]]])
+    assert mc.triangle_pair_distance(a, through) == pytest.approx([0.0])
+    # edge to edge: a's edge on the x axis and b's lower edge (x = 0.5, z = 2, along y) are 2 apart
+    # at (0.5, 0, 0) and (0.5, 0, 2); every vertex is farther from the other triangle (2.06 and more)
+    b = np.array([[[0.5, -1.0, 2.0], [0.5, 1.0, 2.0], [0.5, 0.0, 5.0]]])
+    assert mc.triangle_pair_distance(a, b) == pytest.approx([2.0])
+    assert mc.meshes_meet(a, b, 2.0) and not mc.meshes_meet(a, b, 1.9)
+
+
+@pytest.mark.parametrize("pid", ["6x2-tag", "tractor-semitrailer"])
+def test_preset_parts_touch_with_their_real_triangles(ldraw_library, pid):
+    parts = mc.placed_model(ldraw.mpd(preset_configuration(pid)), ldraw_library)
+    comps = mc.contact_components(parts, triangles=True)
+    loose = [[(p.number, tuple(((p.lo + p.hi) / 2).round(1))) for p in c] for c in sorted(comps, key=len)[:-1]]
+    assert len(comps) == 1, f"{len(comps)} pieces; apart from the largest: {loose}"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the semitrailer touches the tractor only where its rails rest on a drive motor: its kingpin (43093) "
+    "stands in the open centre of the trailer's kingpin plate (64179) and meets no trailer part (measured: on the "
+    "tractor-semitrailer preset without its motor the model is two pieces, 127 and 140 parts)",
+)
+def test_semitrailer_held_by_its_kingpin_with_the_real_triangles(ldraw_library):
+    # a 6x2 tractor with the fifth wheel behind its motor (not under the trailer): two pieces today
+    c = preset_configuration("6x2-tag")
+    truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + 1.0)
+    config = dataclasses.replace(c, truck=truck, modules=c.modules + (Module("fifth", ModuleKind.FIFTH_WHEEL, 5.2),),
+                                 trailer=preset_configuration("tractor-semitrailer").trailer)
+    parts = mc.placed_model(ldraw.mpd(config), ldraw_library)
+    assert len(mc.contact_components(parts)) == 1  # the boxes: one piece
+    assert len(mc.contact_components(parts, triangles=True)) == 1
 
 
 # ------------------------------------------------------------------------------------------------
