@@ -78,6 +78,19 @@ def test_tractor_semitrailer_motor_behind_the_fifth_wheel_on_the_lengthened_rail
     assert b.frame.target_rear_mm == 200.0
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="a tandem's motor lies lengthwise between the rails on both carriers, 39 mm above the rails' top, and "
+    "stays there under a deck module: on 8x4-tandem-steer it cuts 31 mm into the EV3 brick (measured with the "
+    "real library; build.drive_motor_place_mm moves only a drive_axle's motor)",
+)
+def test_tandem_motor_clear_of_the_ev3_brick(ldraw_library):
+    parts = mc.placed_model(ldraw.mpd(preset_configuration("8x4-tandem-steer")), ldraw_library)
+    motors = [p for p in parts if p.number == "95658"]
+    bricks = [p for p in parts if p.number == "95646c01"]
+    assert max(mc._depth(m, b) for m in motors for b in bricks) <= 0.5
+
+
 def _pusher_and_tandem():
     c = preset_configuration("6x4")
     mods = c.modules + (Module("pusher", ModuleKind.PUSHER_AXLE, 3.2, steer_ratio=0.0),)
