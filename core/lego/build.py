@@ -691,7 +691,8 @@ def drive_motor_place_mm(
     battery box, fifth wheel: their footprints; the motor, 40 mm tall, fits under a
     semitrailer's frame, :data:`~pibrick.core.lego.semitrailer.TRAILER_FRAME_LIFT_MM`), and whose
     long pins do not meet another module's pin in a rail hole (the axle carriers pin up into the
-    rails from below), nor the end holes (the end beams' pins), nor leave the rails
+    rails from below; ballast trays apart, see :data:`_DECK_ABOVE`), nor the end holes (the end
+    beams' pins), nor leave the rails
     (``rail_holes``: the first and the last hole, station / 8 mm; the search runs over the whole
     rail. None: the rails are not checked and the search stays within 160 mm of the axle). None
     when no offset clears them (:func:`lego_build` lengthens the frame so that one does,
@@ -701,8 +702,12 @@ def drive_motor_place_mm(
     blocked = [p.extent_mm for p in placed if p.kind in _DECK_ABOVE and p.index != pm.index]
     pin_holes = [round(pl.x_mm / STUD_MM) for pl in pm.spec.placements if pl.rail and pl.group == "motor"]
     hole_axle = round(pm.station_mm / STUD_MM)
-    taken = set()  # rail holes other pins go into: every module's own pins, the motor's apart
+    # rail holes other pins go into: every module's own pins (the motor's apart), but a ballast
+    # tray's: the optimiser's fast model of the trays moves no motor (a tray may stand over one)
+    taken = set()
     for p in placed:
+        if p.kind == ModuleKind.BALLAST:
+            continue
         for pl in p.spec.placements:
             if pl.rail and pl.group is None:
                 base = p.station_mm if pl.axle is None else p.axle_stations_mm[pl.axle]
