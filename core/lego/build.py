@@ -46,8 +46,9 @@ Drive motor
     the axle to the frame's rear end (a tractor's EV3 brick and fifth wheel over its drive axle,
     the ``tractor-semitrailer`` preset), the rails are lengthened at the rear by the fewest holes
     that give the motor a place behind the rearmost of them (:func:`_motor_extension_holes`): the
-    LEGO frame then ends behind the scaled chassis (48 mm, 1.2 m full-size, on that preset), and
-    its extra beams and pins count in the mass properties.
+    LEGO frame then reaches beyond the scaled chassis (6 holes more on that preset: 48 mm, 1.2 m
+    full-size; it ends at 252 mm for a chassis ending at 200 mm), and its extra beams and pins count
+    in the mass properties.
 Mass properties
     Each module is a solid box (its ``box_mm``) at its LEGO station (a drive axle's motor
     included, wherever it sits), each frame beam a box along its rail, pins point masses,
