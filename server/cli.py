@@ -9,7 +9,7 @@
     pibrick preset ID -o FILE
     pibrick optimise CONFIG.json [--vary ballast,scale] [--max-blocks N] [-o OUT.json]
     pibrick validate CONFIG.json [--runs RUNS.csv ...] [-o RESULT.json]
-    pibrick sweep VEHICLES.json --speeds 1:30:0.5 [--steer-deg 2] [-o SWEEP.csv] [--server URL]
+    pibrick sweep VEHICLES.json --speeds 1:30:0.5 [--steer-deg 2] [-o SWEEP.csv] [--server URL] [--scale-models M.json]
     pibrick users add NAME | list | revoke NAME
 
 ``serve`` runs the API under uvicorn, bound to 127.0.0.1 unless told otherwise (defaults from
@@ -464,6 +464,9 @@ def _add_sweep_command(sub: Any) -> None:
                    help="vehicles per step (default: 100 in process, as many as one request takes with --server)")
     p.add_argument("--no-progress", dest="progress", action="store_const", const=False, default=None,
                    help="no progress bar (default: a bar on stderr from 10,000 points on)")
+    p.add_argument("--scale-models", default=None, metavar="MODELS.json",
+                   help="one scale-model Vehicle body per vehicle (a list, or {\"vehicles\": [...]}): each pair is "
+                   "swept together; the CSV adds the model's speed, the predicted full-size radius and its deviation")
     p.set_defaults(func=_cmd_sweep)
 
 
@@ -480,7 +483,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         from .settings import Settings
 
         kw = {"server": args.server, "chunk": args.chunk, "progress": args.progress,
-              "token": args.token or Settings().token}
+              "token": args.token or Settings().token,
+              "scale_models": None if args.scale_models is None else load_vehicle_bodies(args.scale_models)}
         if args.output in (None, "-"):
             rows = run_sweep(bodies, speeds, args.steer_deg, sys.stdout, **kw)
         else:  # written next to the target and renamed at the end: a failed sweep leaves no partial file

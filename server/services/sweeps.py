@@ -47,6 +47,7 @@ __all__ = [
     "CSV_COLUMNS",
     "MAX_POINTS",
     "MSGPACK_MEDIA_TYPE",
+    "PAIR_CSV_COLUMNS",
     "PAIR_FIELDS",
     "RESULT_FIELDS",
     "SweepFileError",
@@ -270,6 +271,9 @@ CSV_COLUMNS = (
     "lateral_acceleration_mps2",
     "turning_radius_m",
 )
+#: The columns a pair sweep (``--scale-models``) adds: the model's speed, the full-size radius it
+#: predicts and the radius deviation (the pair's Pi groups are in the API's answer, not the CSV).
+PAIR_CSV_COLUMNS = ("scale_model", "scale_model_speed_mps", "predicted_turning_radius_m", "radius_deviation_percent")
 
 
 class SweepFileError(ValueError):
@@ -342,10 +346,11 @@ def _fmt(x: float) -> str:
     return repr(x) if math.isfinite(x) else ""
 
 
-def write_csv_header(out: TextIO) -> Any:
-    """A ``csv.writer`` on ``out`` with the header row written."""
+def write_csv_header(out: TextIO, pairs: bool = False) -> Any:
+    """A ``csv.writer`` on ``out`` with the header row written (with the pair columns when
+    ``pairs``)."""
     w = csv.writer(out, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
+    w.writerow(CSV_COLUMNS + (PAIR_CSV_COLUMNS if pairs else ()))
     return w
 
 
@@ -358,16 +363,37 @@ def write_csv(
     sideslip_rad: Any,
     lateral_acceleration_mps2: Any,
     turning_radius_m: Any,
+    pairs: tuple[Sequence[str], Any, Any, Any] | None = None,
 ) -> None:
-    """Rows of one chunk of vehicles (2-D arrays ``[vehicle, speed]``; NaN cells stay empty)."""
+    """Rows of one chunk of vehicles (2-D arrays ``[vehicle, speed]``; NaN cells stay empty);
+    ``pairs``: the scale models' names and the pair arrays of ``PAIR_CSV_COLUMNS``."""
     speeds = [_fmt(float(u)) for u in speeds_mps]
     cols = [np.asarray(a, dtype=float).tolist() for a in (yaw_rate_rad_s, sideslip_rad, lateral_acceleration_mps2,
                                                           turning_radius_m)]
+    extra = None if pairs is None else (pairs[0], *(np.asarray(a, dtype=float).tolist() for a in pairs[1:]))
     for i, name in enumerate(names):
         r, b, a, rad = (c[i] for c in cols)
         idx = str(first_index + i)
-        writer.writerows([idx, name, speeds[j], _fmt(r[j]), _fmt(b[j]), _fmt(a[j]), _fmt(rad[j])]
-                         for j in range(len(speeds)))
+        if extra is None:
+            writer.writerows([idx, name, speeds[j], _fmt(r[j]), _fmt(b[j]), _fmt(a[j]), _fmt(rad[j])]
+                             for j in range(len(speeds)))
+        else:
+            model, us, pred, dev = extra[0][i], extra[1][i], extra[2][i], extra[3][i]
+            writer.writerows([idx, name, speeds[j], _fmt(r[j]), _fmt(b[j]), _fmt(a[j]), _fmt(rad[j]), model,
+                              _fmt(us[j]), _fmt(pred[j]), _fmt(dev[j])] for j in range(len(speeds)))
+
+
+def _as_result(sw: SteadyStateSweep | PairSweep) -> Any:
+    """The in-process answer with the attribute names of the client's ``SweepResult``."""
+    if not isinstance(sw, PairSweep):
+        return sw
+    from types import SimpleNamespace
+
+    full = sw.full_size
+    return SimpleNamespace(
+        speeds_mps=full.speeds_mps, **{f: getattr(full, f) for f in RESULT_FIELDS},
+        scale_model_speeds_mps=sw.scale_model.speeds_mps, predicted_turning_radius_m=sw.predicted_turning_radius_m,
+        radius_deviation_percent=sw.radius_deviation_percent)
 
 
 def _shift_detail(detail: Any, offset: int) -> Any:
@@ -400,11 +426,13 @@ def run_sweep(
     progress: bool | None = None,
     timeout_s: float = 120.0,
     token: str | None = None,
+    scale_models: Sequence[Any] | None = None,
 ) -> int:
     """``pibrick sweep``: the sweep of ``bodies`` (any number, sent ``chunk`` vehicles at a time)
     at ``speeds_mps`` written to ``out`` as CSV; computed in process, or by the server at
     ``server`` through :class:`pibrick.client.Client` (with the bearer ``token`` when given).
-    Returns the number of rows.
+    With ``scale_models`` (one Vehicle body per vehicle) each pair is swept together and the CSV
+    has the columns of ``PAIR_CSV_COLUMNS`` too. Returns the number of rows.
 
     Every chunk is validated as a request body before anything is written (the API's messages,
     with file-wide ``vehicles[i]`` indices; the core's checks of a vehicle come with its chunk);
@@ -421,6 +449,9 @@ def run_sweep(
     from tqdm import tqdm
 
     n_v, n_s = len(bodies), len(speeds_mps)
+    if scale_models is not None and len(scale_models) != n_v:
+        raise SweepFileError([f"scale models: {len(scale_models)} for {n_v} vehicles; give one per vehicle, in the "
+                              "same order"])
     # in process: 100 vehicles a step (the bar moves; the numbers do not depend on the chunks);
     # through a server: as many as one request takes
     size = chunk or (chunk_size(n_v, n_s) if server is not None else min(100, chunk_size(n_v, n_s)))
@@ -432,11 +463,15 @@ def run_sweep(
     chunks = []
     for start in range(0, n_v, size):
         part = list(bodies[start:start + size])
+        doc: dict[str, Any] = {"vehicles": part, "speeds_mps": list(speeds_mps), "steer_deg": steer_deg}
+        models = None if scale_models is None else list(scale_models[start:start + size])
+        if models is not None:
+            doc["scale_models"] = models
         try:
-            req = SweepRequest.model_validate({"vehicles": part, "speeds_mps": list(speeds_mps), "steer_deg": steer_deg})
+            req = SweepRequest.model_validate(doc)
         except ValidationError as exc:
             raise SweepFileError(format_detail(_shift_detail(validation_error_detail(exc.errors()), start))) from None
-        chunks.append((start, part, req))
+        chunks.append((start, part, models, req))
     show = progress if progress is not None else n_v * n_s >= 10_000
     api = None
     remote_errors: tuple[type[Exception], ...] = ()
@@ -450,9 +485,12 @@ def run_sweep(
     bar = tqdm(total=n_v, unit="vehicle", desc="sweep", disable=not show, leave=True)
     rows = 0
     try:
-        for start, part, req in chunks:
+        for start, part, models, req in chunks:
             try:
-                res: Any = sweep_request(req) if api is None else api.sweep(part, speeds_mps, steer_deg)
+                if api is None:
+                    res: Any = _as_result(sweep_request(req))
+                else:
+                    res = api.sweep(part, speeds_mps, steer_deg, scale_models=models)
             except PibrickError as exc:
                 raise SweepFileError(format_detail(_shift_detail(domain_error_detail(exc), start))) from None
             except remote_errors as exc:
@@ -462,9 +500,12 @@ def run_sweep(
                 lines = format_detail(_shift_detail(getattr(exc, "detail", None), start))
                 raise SweepFileError([f"{server}: {status}: {line}" for line in lines]) from None
             if writer is None:  # the header once the first chunk has its numbers
-                writer = write_csv_header(out)
+                writer = write_csv_header(out, pairs=models is not None)
+            pairs = None if req.scale_models is None else (
+                [m.name for m in req.scale_models], res.scale_model_speeds_mps, res.predicted_turning_radius_m,
+                res.radius_deviation_percent)
             write_csv(writer, start, [v.name for v in req.vehicles], res.speeds_mps, res.yaw_rate_rad_s,
-                      res.sideslip_rad, res.lateral_acceleration_mps2, res.turning_radius_m)
+                      res.sideslip_rad, res.lateral_acceleration_mps2, res.turning_radius_m, pairs)
             rows += len(part) * n_s
             bar.update(len(part))
     finally:

@@ -602,6 +602,38 @@ def test_cli_with_a_server_writes_the_same_csv(tmp_path, server):
     assert ",,,," in text  # the oversteering truck above its critical speed
 
 
+def test_cli_pair_sweep_in_process_and_through_a_server(tmp_path, client, server):
+    """``--scale-models``: the pair columns hold the API's pair numbers, in process and with a
+    server (chunks of 2 pairs) the same CSV."""
+    from pibrick.server.services.sweeps import PAIR_CSV_COLUMNS
+
+    vehicles = _vehicles_file(tmp_path, [f for f, _ in PAIRS])
+    models = tmp_path / "models.json"
+    models.write_text(json.dumps({"vehicles": [m for _, m in PAIRS]}), encoding="utf-8")
+    local, remote = tmp_path / "local.csv", tmp_path / "remote.csv"
+    args = ["sweep", vehicles, "--speeds", ",".join(map(str, PAIR_SPEEDS)), "--steer-deg", str(STEER_DEG),
+            "--scale-models", str(models)]
+    assert main([*args, "-o", str(local)]) == 0
+    assert main([*args, "--server", server, "--chunk", "2", "-o", str(remote)]) == 0
+    assert local.read_text(encoding="utf-8") == remote.read_text(encoding="utf-8")
+    rows = list(csv.reader(io.StringIO(local.read_text(encoding="utf-8"))))
+    assert tuple(rows[0]) == CSV_COLUMNS + PAIR_CSV_COLUMNS
+    api = _pair_sweep(client).json()["results"]
+    for row in rows[1:]:
+        i, j = int(row[0]), PAIR_SPEEDS.index(float(row[2]))
+        assert row[7] == PAIRS[i][1]["name"]
+        for k, f in enumerate(("scale_model_speeds_mps", "predicted_turning_radius_m", "radius_deviation_percent")):
+            assert row[8 + k] == repr(api[i][f][j]), (i, j, f)
+
+
+def test_cli_pair_sweep_needs_one_model_per_vehicle(tmp_path, capsys):
+    vehicles = _vehicles_file(tmp_path, [FULL_2AXLE, FULL_3AXLE])
+    models = tmp_path / "models.json"
+    models.write_text(json.dumps([MODEL_2AXLE]), encoding="utf-8")
+    assert main(["sweep", vehicles, "--speeds", "5", "--scale-models", str(models)]) == 2
+    assert "1 for 2 vehicles" in capsys.readouterr().err
+
+
 def test_cli_with_a_server_names_the_vehicle_of_the_file(tmp_path, server, capsys):
     bad = {**FULL_2AXLE, "axles": [FULL_2AXLE["axles"][1], FULL_2AXLE["axles"][0]]}
     path = _vehicles_file(tmp_path, [FULL_2AXLE] * 5 + [bad])
