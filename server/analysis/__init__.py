@@ -23,7 +23,15 @@ from pibrick.core.similarity.analysis import Analysis
 from pibrick.core.similarity.checks import pi_group_checks, radius_checks, response_checks
 from pibrick.core.similarity.verdict import Check, Verdict, verdict_from_checks
 
-__all__ = ["analyse_configuration", "analysis_to_api", "build_notes", "lego_scale_model", "pair_verdict", "verdict_to_api"]
+__all__ = [
+    "analyse_configuration",
+    "analysis_to_api",
+    "build_notes",
+    "lego_scale_model",
+    "pair_verdict",
+    "signoff_to_api",
+    "verdict_to_api",
+]
 
 
 def _vehicle_result(r: Any) -> dict[str, Any]:
@@ -153,7 +161,12 @@ def analyse_configuration(config: Configuration) -> dict[str, Any]:
     (:func:`pibrick.core.signoff.configuration_signoff`)."""
     from pibrick.core.signoff import configuration_signoff
 
-    so = configuration_signoff(config)
+    return signoff_to_api(configuration_signoff(config))
+
+
+def signoff_to_api(so: Any) -> dict[str, Any]:
+    """The ``/analysis`` response of a configuration's sign-off
+    (:class:`pibrick.core.signoff.Signoff`), as :func:`analyse_configuration` answers it."""
     notes = build_notes(so.build.assumptions, so.build.feasibility)
     out = analysis_to_api(so.analysis, [*so.full_notes, *notes], so.verdict)
     out["pi_groups"] = [

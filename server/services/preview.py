@@ -32,14 +32,13 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from pibrick.core.config.configuration import Configuration
-from pibrick.core.config.full_size import full_size_vehicle
 from pibrick.core.lego.build import LegoBuild
 from pibrick.core.models.lagged import lagged_responses
 from pibrick.core.models.sweep import steady_state_sweep
-from pibrick.core.signoff import lego_build_at_one_ratio
+from pibrick.core.signoff import configuration_signoff
 
 from .. import schemas as s
-from ..analysis import analyse_configuration
+from ..analysis import signoff_to_api
 from .configurations import configuration_from_api, validate_for_storage
 from .finite import check_finite
 
@@ -125,11 +124,10 @@ def _curves(config: Configuration, full: Any, scale: Any, out: dict[str, Any]) -
 
 def preview_analysis(config: Configuration) -> dict[str, Any]:
     """The preview answer for a core configuration (module docstring)."""
-    out = analyse_configuration(config)
-    build, _ = lego_build_at_one_ratio(config)
-    full, _ = full_size_vehicle(config)
-    curves = _curves(config, full, build.vehicle, out)
-    out.update(_build_fields(build))
+    so = configuration_signoff(config)  # one build at the one speed ratio, for the answer and the curves
+    out = signoff_to_api(so)
+    curves = _curves(config, so.full, so.build.vehicle, out)
+    out.update(_build_fields(so.build))
     out.update(curves)
     return check_finite(out, "preview analysis")
 
