@@ -248,7 +248,8 @@ def _start_scene(app: FastAPI, settings: Settings, resources: AppResources) -> N
     from pibrick.web.scene.service import start_app_scene
 
     app.state.scene = start_app_scene(
-        resources.store, resources.runner, host=scene_host(settings), port=settings.scene_port
+        resources.store, resources.runner, host=scene_host(settings), port=settings.scene_port,
+        ldraw_dir=settings.ldraw_dir,
     )
     app.state.scene_port = app.state.scene.port  # the real port (a busy one is replaced)
 

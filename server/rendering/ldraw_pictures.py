@@ -19,7 +19,6 @@ a part is the colour it is placed with.
 from __future__ import annotations
 
 import io
-import re
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
@@ -30,13 +29,14 @@ from pibrick.core.lego.geometry import PlacedPart, rgb_of
 from PIL import Image, ImageDraw
 
 from .ldraw_library import LdrawLibrary
+from .ldraw_meshes import palette as _palette
+from .ldraw_meshes import part_triangles as _part_triangles
 
 __all__ = ["PictureItem", "render_design_png", "render_parts_png"]
 
 _LDU_PER_MM = 2.5
 _LIGHT = np.array([-0.45, -0.8, -0.35])  # towards the light: front, up, left (LDraw y down)
 _SUB_PX = 16.0  # triangles are split until their screen box is at most this many pixels
-_COLOUR_RE = re.compile(r"^0\s+!COLOUR\s+\S+\s+CODE\s+(\d+)\s+VALUE\s+#([0-9A-Fa-f]{6})", re.MULTILINE)
 
 
 @dataclass(frozen=True, slots=True)
@@ -46,39 +46,6 @@ class PictureItem:
     part: PlacedPart
     offset_mm: tuple[float, float, float] = (0.0, 0.0, 0.0)
     faded: bool = False
-
-
-def _palette(lib: LdrawLibrary) -> dict[int, tuple[int, int, int]]:
-    cached = getattr(lib, "_pibrick_palette", None)
-    if cached is not None:
-        return cached
-    text = lib.source("../LDConfig.ldr") or _read_ldconfig(lib) or ""
-    pal = {int(c): (int(v[0:2], 16), int(v[2:4], 16), int(v[4:6], 16)) for c, v in _COLOUR_RE.findall(text)}
-    lib._pibrick_palette = pal  # type: ignore[attr-defined]
-    return pal
-
-
-def _read_ldconfig(lib: LdrawLibrary) -> str | None:
-    path = lib.root / "LDConfig.ldr"
-    return path.read_text(encoding="utf-8", errors="replace") if path.is_file() else None
-
-
-def _box_mesh(size_mm: tuple[float, float, float]) -> np.ndarray:
-    h = np.array(size_mm) * _LDU_PER_MM / 2
-    c = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], dtype=float) * h
-    quads = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
-    tris = [(q[0], q[1], q[2]) for q in quads] + [(q[0], q[2], q[3]) for q in quads]
-    return c[np.array(tris)]
-
-
-def _part_triangles(lib: LdrawLibrary, number: str) -> tuple[np.ndarray, np.ndarray]:
-    """(triangles (n, 3, 3) LDU in the part's frame, colour codes (n,)) of a catalogue part."""
-    pt = part(number)
-    mesh = lib.picture_mesh(pt.ldraw_file) if pt.ldraw_official else None
-    if mesh is None or not len(mesh.triangles):
-        tris = _box_mesh(pt.bbox_mm) + np.array(pt.bbox_centre_ldu)
-        return tris, np.full(len(tris), 16, dtype=np.int32)
-    return mesh.triangles, mesh.tri_colours
 
 
 def _placed(lib: LdrawLibrary, p: PlacedPart, offset: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:

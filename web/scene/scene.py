@@ -15,6 +15,18 @@ Scene tree
 ``/ghost/...``                 the full-size truck scaled down by ``k_l``: chassis outline and wheels
 ``/grid``, ``/axes``, ``/ticks`` stud grid (8 mm cells), axes and station ticks every 80 mm
 
+Parts: real meshes or shapes
+----------------------------
+With an LDraw library (``LDRAWDIR``, the setting the instruction pictures use; the session's
+``library``) every placed part is drawn as its real mesh (:mod:`.meshes`: the pictures' geometry,
+in the part's colour), merged per scene node and colour: ``/chassis/<id>/parts/c<k>`` (and
+``/chassis/<id>/motor/parts/c<k>`` for a drive axle's motor), ``/frame/beams/c<k>``, one node
+per frame pin ``/frame/pin_<x>_<y>/c<k>``, ``/trailer/<group>/c<k>``. Without one the simplified
+shapes of :mod:`pibrick.core.lego.geometry` are drawn (``/chassis/<id>/p<j>``, ``/frame/p<i>``).
+Either way a module's parts move with its transform controls as one node, and the panel's
+"Parts" line says which is drawn. The camera's extent and the ground come from the parts'
+envelopes (the catalogue's LDraw bounding boxes) in both cases.
+
 Drag rules (the callbacks only call the core)
 ---------------------------------------------
 A module's requested ``x`` (any pose a client sends: the server is not protected by the gizmo's
@@ -49,13 +61,19 @@ from pibrick.core.lego.geometry import (
     Box,
     Cylinder,
     build_primitives,
+    catalogue_to_geometry,
+    frame_design,
     frame_primitives,
+    module_design,
+    part_primitive,
 )
 from pibrick.server.analysis import analyse_configuration
+from pibrick.server.rendering.ldraw_library import LdrawLibrary
 from pibrick.server.services.configurations import save_configuration, stored_configuration
 from pibrick.server.services.jobs import JobRunner
 from pibrick.server.storage import ConfigurationStore, NotFound, RevisionConflict
 
+from .meshes import merged_meshes
 from .preview import BallastPreview
 from .trailer import draw_trailer
 
@@ -68,6 +86,7 @@ __all__ = [
     "limit_position_mm",
     "module_node_name",
     "moved_configuration",
+    "parts_note",
     "results_markdown",
     "station_m_of",
     "yaw_rate_response",
@@ -232,6 +251,11 @@ def _moved(prim: Any, centre: tuple[float, float, float]) -> Any:
     return Cylinder(prim.part, centre, prim.radius_mm, prim.length_mm, prim.axis, prim.colour_rgb, prim.ldraw_colour, prim.step)
 
 
+def _shifted(p: Any, offset_mm: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Geometry-frame centre of a placed part shifted by ``offset_mm`` (catalogue frame)."""
+    return catalogue_to_geometry(p.x_mm + offset_mm[0], p.y_mm + offset_mm[1], p.z_mm + offset_mm[2])
+
+
 def _rail_holes(build: Any) -> tuple[int, int]:
     """First and last rail hole of the build's frame (station / 8 mm)."""
     return (round((build.frame.front_mm + 4.0) / 8.0), round((build.frame.rear_mm - 4.0) / 8.0))
@@ -255,6 +279,27 @@ def _add_primitive(scene: Any, name: str, prim: Any, **kw: Any) -> Any:
         v, f = cylinder_mesh(prim.radius_mm * MM, prim.length_mm * MM, _scene_axis(prim.axis))
         return scene.add_mesh_simple(name, v, f, color=prim.colour_rgb, flat_shading=True, position=_to_scene(prim.centre_mm), **kw)
     raise TypeError(f"unknown primitive {type(prim).__name__}")
+
+
+def _add_part_meshes(
+    scene: Any, lib: LdrawLibrary, name: str, parts: Any, position: tuple[float, float, float] = (0.0, 0.0, 0.0)
+) -> Any:
+    """Draw ``(part, offset_mm)`` pairs as their real meshes under a node ``name`` (one mesh per
+    colour, ``name/c<k>``); returns the node (removing it removes the meshes)."""
+    node = scene.add_frame(name, show_axes=False, position=position)
+    for k, nm in enumerate(merged_meshes(lib, parts)):
+        scene.add_mesh_simple(
+            f"{name}/c{k}", nm.vertices, nm.faces, color=nm.rgb, flat_shading=True, side="double",
+            cast_shadow=False, receive_shadow=False,
+        )
+    return node
+
+
+def parts_note(library: LdrawLibrary | None) -> str:
+    """The panel's line saying which parts the scene draws."""
+    if library is None:
+        return "Parts: simplified shapes (no LDraw library; set `LDRAWDIR` for the real parts)."
+    return f"Parts: real LDraw meshes from `{library.root}` ({library.file_count} files)."
 
 
 def _corners(prim: Any) -> list[tuple[float, float, float]]:
@@ -297,6 +342,8 @@ class SceneSession:
     embed : bool
         The page's iframe (``embed=1`` in the websocket URL): the control panel starts minimised.
         On every :meth:`open` the client's camera frames the whole vehicle (:meth:`frame_camera`).
+    library : LdrawLibrary or None
+        The LDraw library to draw the parts' real meshes from (module docstring); None: shapes.
     """
 
     def __init__(
@@ -307,9 +354,11 @@ class SceneSession:
         on_change: Callable[[SceneSession, DragOutcome], None] | None = None,
         jobs: Callable[[], JobRunner] | None = None,
         embed: bool = False,
+        library: LdrawLibrary | None = None,
     ) -> None:
         self.client = client
         self.embed = embed
+        self.library = library
         self.extent: tuple[np.ndarray, np.ndarray] | None = None  # scene-unit box of what is drawn
         self._store = store
         self._on_change = on_change
@@ -363,6 +412,7 @@ class SceneSession:
             self.gui_module = gui.add_dropdown("Module", ("(none)",))
             self.gui_remove = gui.add_button("Remove module")
         self.gui_status = gui.add_markdown("")
+        self.gui_parts = gui.add_markdown(parts_note(self.library))
         with gui.add_folder("Results"):
             self.gui_results = gui.add_markdown("")
             x = _DIMENSIONLESS_FREQ
@@ -575,7 +625,15 @@ class SceneSession:
         self._draw_frame(build)
         for prim in frame_primitives(build):  # the frame's extent, for the camera
             bounds.extend(_corners(prim))
-        self._nodes += draw_trailer(scene, config, build, drawn)  # /trailer/... (web/scene/trailer.py)
+        add_parts = None
+        if self.library is not None:
+            lib = self.library
+
+            def add_parts(scene_: Any, name: str, parts: Any) -> Any:  # real meshes, the envelopes noting the extent
+                bounds.extend(c for p, off in parts for c in _corners(_moved(part_primitive(p), _shifted(p, off))))
+                return _add_part_meshes(scene_, lib, name, parts)
+
+        self._nodes += draw_trailer(scene, config, build, drawn, add_parts)  # /trailer/... (web/scene/trailer.py)
         zmin = 0.0
         for mid, offset, primitives in prims:
             handle = scene.add_transform_controls(
@@ -599,6 +657,16 @@ class SceneSession:
             motor = self._motor_offsets(build)[mid]
             groups = [pl.group for pl in pm.spec.placements]
             motor_node = None
+            if self.library is not None:  # the real meshes, one node for the module's parts and one for a motor
+                design = module_design(build, pm)  # its parts are the primitives' parts, in order
+                in_motor = [j < len(groups) and groups[j] == "motor" for j in range(len(design.parts))]
+                _add_part_meshes(scene, self.library, f"{module_node_name(mid)}/parts",
+                                 [(p, (0.0, 0.0, 0.0)) for p, m in zip(design.parts, in_motor) if not m])
+                if any(in_motor):
+                    motor_node = scene.add_frame(f"{module_node_name(mid)}/motor", show_axes=False, position=(motor * MM, 0.0, 0.0))
+                    self._motor_nodes[mid] = motor_node
+                    _add_part_meshes(scene, self.library, f"{module_node_name(mid)}/motor/parts",
+                                     [(p, (-motor, 0.0, 0.0)) for p, m in zip(design.parts, in_motor) if m])
             for j, prim in enumerate(primitives):
                 name = f"{module_node_name(mid)}/p{j}"
                 bounds.extend((c[0] + offset[0] * MM, c[1], c[2]) for c in _corners(prim))
@@ -609,7 +677,8 @@ class SceneSession:
                     c = prim.centre_mm
                     prim = _moved(prim, (c[0] - motor, c[1], c[2]))
                     name = f"{module_node_name(mid)}/motor/p{j}"
-                _add_primitive(scene, name, prim)
+                if self.library is None:
+                    _add_primitive(scene, name, prim)
                 lo = prim.centre_mm[2] - (prim.size_mm[2] / 2 if isinstance(prim, Box) else prim.radius_mm)
                 zmin = min(zmin, lo)
             scene.add_label(f"{module_node_name(mid)}/label", mid, position=(0.0, 0.0, 0.07), font_screen_scale=0.8)
@@ -644,16 +713,24 @@ class SceneSession:
         beams = []
         for i, prim in enumerate(frame_primitives(build)):
             if prim.part == _FRAME_PIN and prim.step == 2:  # the pins joining the layers
-                want[f"/frame/pin_{prim.centre_mm[0]:g}_{prim.centre_mm[1]:g}"] = prim
+                want[f"/frame/pin_{prim.centre_mm[0]:g}_{prim.centre_mm[1]:g}"] = (i, prim)
             else:
                 beams.append((i, prim))
+        lib = self.library
+        parts = frame_design(build).parts if lib is not None else ()  # the primitives' parts, in order
         if self._frame_pins is None:
-            self._frame_nodes = [_add_primitive(scene, f"/frame/p{i}", prim) for i, prim in beams]
+            if lib is not None:
+                self._frame_nodes = [_add_part_meshes(scene, lib, "/frame/beams", [(parts[i], (0.0, 0.0, 0.0)) for i, _ in beams])]
+            else:
+                self._frame_nodes = [_add_primitive(scene, f"/frame/p{i}", prim) for i, prim in beams]
         for name in [n for n in self._pin_nodes if n not in want]:
             self._pin_nodes.pop(name).remove()
-        for name, prim in want.items():
+        for name, (i, prim) in want.items():
             if name not in self._pin_nodes:
-                self._pin_nodes[name] = _add_primitive(scene, name, prim)
+                if lib is not None:
+                    self._pin_nodes[name] = _add_part_meshes(scene, lib, name, [(parts[i], (0.0, 0.0, 0.0))])
+                else:
+                    self._pin_nodes[name] = _add_primitive(scene, name, prim)
         self._frame_pins = build.frame.pin_stations_mm
     def _draw_marks(self, config: Configuration, build: Any, ground: float) -> None:
         scene, add = self.client.scene, self._nodes.append

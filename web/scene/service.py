@@ -6,8 +6,9 @@
   ``poll_interval_s`` (default 0.1 s: one indexed read per open client, ten per second) so that an edit made through the REST API (the page) or by
   another browser moves the modules in the scene.
 * :func:`start_app_scene` is what the FastAPI lifespan calls: the app gives it its store and its
-  optimisation job runner (the same lazily made ones the routes use) and the settings' host and
-  scene port; it reports the **real** port (viser silently replaces a busy port by the next free
+  optimisation job runner (the same lazily made ones the routes use), the settings' host and
+  scene port and their LDraw library folder (``LDRAWDIR``, the one the instruction pictures use:
+  the scene then draws the parts' real meshes, :mod:`.meshes`); it reports the **real** port (viser silently replaces a busy port by the next free
   one). The scene works through the server's services (:mod:`pibrick.server.services`), never
   through its routes.
 * :func:`scene_url` is the address to embed: ``http://HOST:PORT/?websocket=ws://HOST:PORT/?config=ID``.
@@ -26,6 +27,7 @@ from typing import Any
 from urllib.parse import parse_qs, quote, urlsplit
 
 import viser
+from pibrick.server.rendering.ldraw_library import LdrawLibrary, library_at
 from pibrick.server.services.jobs import JobRunner
 from pibrick.server.storage import ConfigurationStore
 
@@ -62,6 +64,8 @@ class SceneService:
     jobs : optional callable returning the app's optimisation job runner
         (:class:`pibrick.server.services.jobs.JobRunner`): sessions then preview the proposed
         ballast of finished jobs (:mod:`.preview`)
+    library : optional :class:`~pibrick.server.rendering.ldraw_library.LdrawLibrary`: every
+        session draws the parts' real meshes from it (None: the simplified shapes)
     """
 
     def __init__(
@@ -72,9 +76,11 @@ class SceneService:
         poll_interval_s: float = 0.1,
         on_change: Callable[[SceneSession, DragOutcome], None] | None = None,
         jobs: Callable[[], JobRunner] | None = None,
+        library: LdrawLibrary | None = None,
     ) -> None:
         self._store = store
         self._jobs = jobs
+        self.library = library
         self.host = host
         self.requested_port = port
         self.poll_interval_s = poll_interval_s
@@ -150,7 +156,7 @@ class SceneService:
         try:
             session = SceneSession(
                 client, self._store, query.get("config"), on_change=self.on_change, jobs=self._jobs,
-                embed=query.get("embed") == "1",
+                embed=query.get("embed") == "1", library=self.library,
             )
         except Exception:
             traceback.print_exc(file=sys.stderr)
@@ -185,10 +191,15 @@ def start_app_scene(
     *,
     host: str,
     port: int,
+    ldraw_dir: Any = None,
 ) -> SceneService:
     """Start the scene of a server: ``store`` and ``jobs`` return the app's store and its
-    optimisation job runner (both made on first use); print the real port."""
-    service = SceneService(store, host=host, port=port, jobs=jobs).start()
+    optimisation job runner (both made on first use); ``ldraw_dir`` the LDraw library folder
+    (None, or a folder without ``parts``: the simplified shapes). Print the real port and which
+    parts the scene draws."""
+    library = None if ldraw_dir is None else library_at(str(ldraw_dir))
+    service = SceneService(store, host=host, port=port, jobs=jobs, library=library).start()
     note = f" (port {port} was busy)" if service.port != port else ""
-    print(f"pibrick: 3D scene on http://{host}:{service.port}/{note}", file=sys.stderr, flush=True)
+    parts = "simplified part shapes" if library is None else f"real part meshes from {library.root}"
+    print(f"pibrick: 3D scene on http://{host}:{service.port}/{note} ({parts})", file=sys.stderr, flush=True)
     return service

@@ -17,6 +17,10 @@ the primitives of the designs the LDraw model and the instructions build
 
 Frame pins are not drawn (hundreds of tiny boxes for no visible gain). :func:`draw_trailer` adds
 the primitives to a viser scene with the scene's own drawing helper and returns the handles.
+
+With an LDraw library the scene draws the same parts as their real meshes instead
+(:func:`trailer_part_groups`: ``/trailer/frame``, ``/trailer/kingpin`` and ``/trailer/axle<j>``,
+one node per group, the parts of each merged per colour by the scene, :mod:`.meshes`).
 """
 
 from __future__ import annotations
@@ -25,10 +29,10 @@ from collections.abc import Callable
 from typing import Any
 
 from pibrick.core.errors import PibrickError
-from pibrick.core.lego.geometry import Box, Cylinder, Primitive, design_primitives
+from pibrick.core.lego.geometry import Box, Cylinder, PlacedPart, Primitive, design_primitives
 from pibrick.core.lego.semitrailer import LegoSemitrailer, lego_semitrailer, trailer_designs
 
-__all__ = ["draw_trailer", "trailer_primitives"]
+__all__ = ["draw_trailer", "trailer_part_groups", "trailer_primitives"]
 
 _PIN = "2780"
 _KINGPIN_PLATE = "64179"
@@ -69,13 +73,31 @@ def trailer_primitives(lt: LegoSemitrailer) -> tuple[tuple[str, Primitive], ...]
     return tuple(out)
 
 
+def trailer_part_groups(lt: LegoSemitrailer) -> tuple[tuple[str, tuple[tuple[PlacedPart, tuple[float, float, float]], ...]], ...]:
+    """``(scene node name, ((part, offset_mm), ...))`` of the parts :func:`trailer_primitives`
+    draws, grouped by node (``/trailer/frame``, ``/trailer/kingpin``, ``/trailer/axle<j>``);
+    ``offset_mm`` shifts a design's parts (catalogue frame) to its station on the chassis."""
+    designs = trailer_designs(lt)
+    frame = designs[0]
+    shift = (frame.station_mm, 0.0, 0.0)
+    rails = tuple((p, shift) for p in frame.parts if p.part not in (_PIN, _KINGPIN_PLATE, _KINGPIN))
+    kingpin = tuple((p, shift) for p in frame.parts if p.part in (_KINGPIN_PLATE, _KINGPIN))
+    out = [("/trailer/frame", rails), ("/trailer/kingpin", kingpin)]
+    for j, d in enumerate(designs[1:], start=1):
+        out.append((f"/trailer/axle{j}", tuple((p, (d.station_mm, 0.0, 0.0)) for p in d.parts)))
+    return tuple(out)
+
+
 def draw_trailer(
-    scene: Any, config: Any, build: Any, add_primitive: Callable[..., Any]
+    scene: Any, config: Any, build: Any, add_primitive: Callable[..., Any],
+    add_parts: Callable[..., Any] | None = None,
 ) -> list[Any]:
     """Draw the configuration's LEGO semitrailer (nothing without a trailer); returns the handles.
 
     ``add_primitive(scene, name, primitive)`` is the scene's drawing helper
-    (:func:`pibrick.web.scene.scene._add_primitive`). A trailer the core cannot build
+    (:func:`pibrick.web.scene.scene._add_primitive`); with ``add_parts(scene, name, parts)`` (the
+    scene's real-mesh helper) the groups of :func:`trailer_part_groups` are drawn with it instead.
+    A trailer the core cannot build
     (:class:`~pibrick.core.errors.PibrickError`, e.g. axles too close on the LEGO grid) is not
     drawn; the analysis reports the reason.
     """
@@ -85,4 +107,6 @@ def draw_trailer(
         lt = lego_semitrailer(config, build)
     except PibrickError:
         return []
+    if add_parts is not None:
+        return [add_parts(scene, name, parts) for name, parts in trailer_part_groups(lt)]
     return [add_primitive(scene, name, prim) for name, prim in trailer_primitives(lt)]
