@@ -8,6 +8,8 @@ drags the drive axle back and forth between 88 and 104 mm, ``PIBRICK_BENCH_DRAGS
 
 * **scene**: until the client receives the updated results panel (the GUI markdown handle
   showing the new revision: snapped, checked by the core, saved, analysed, redrawn);
+* **drawn**: until the last scene message of the release arrived (the results, the moved node,
+  the frame pins that changed; the client then received nothing for 0.15 s);
 * **page**: until ``GET /api/v1/configurations/{id}`` (what the page polls) answers the new
   revision, polled every 5 ms by a second client in a thread (the page's own polling interval
   comes on top).
@@ -17,6 +19,14 @@ Then the other direction, ``PIBRICK_BENCH_PUTS`` times (default 20): from a ``PU
 new position (the scene polls the store every 0.1 s, :class:`~pibrick.web.scene.service.SceneService`; each edit
 at a random moment of the poll cycle).
 Prints p50/p95/max in ms; target p95 <= 100 ms for the drag release.
+
+With an LDraw library (``LDRAWDIR``, or ``PIBRICK_BENCH_LDRAWDIR``) the same measurements run
+side by side for the scene's two ways of drawing the parts: ``shapes`` (the server started
+without ``LDRAWDIR``) and ``meshes`` (with it: the parts' real LDraw meshes), alternating
+``PIBRICK_BENCH_ROUNDS`` times (default 2; each round a fresh server per mode), the samples of a
+mode pooled. Each round also times **open -> drawn**: from the websocket connection until the
+last message of the first drawing arrived (the client then received nothing for 0.5 s).
+Without a library only ``shapes`` runs.
 """
 
 from __future__ import annotations
@@ -52,13 +62,16 @@ def _pct(values: list[float], q: float) -> float:
 
 
 def _line(label: str, ms: list[float]) -> str:
-    return f"{label:<42} p50 {_pct(ms, 50):7.1f} ms   p95 {_pct(ms, 95):7.1f} ms   max {max(ms):7.1f} ms   (n={len(ms)})"
+    return f"{label:<46} p50 {_pct(ms, 50):7.1f} ms   p95 {_pct(ms, 95):7.1f} ms   max {max(ms):7.1f} ms   (n={len(ms)})"
 
 
-def _start(data: Path) -> tuple[subprocess.Popen, str, int]:
+def _start(data: Path, ldraw_dir: str | None = None) -> tuple[subprocess.Popen, str, int]:
     port = _free_port()
     env = {**os.environ, "PIBRICK_DATA_DIR": str(data), "VISER_PORT": str(_free_port())}
     env.pop("PIBRICK_DATABASE_URL", None)
+    env.pop("LDRAWDIR", None)
+    if ldraw_dir is not None:
+        env["LDRAWDIR"] = ldraw_dir
     env.pop("PIBRICK_SCENE", None)  # `pibrick serve` starts the scene
     log_path = data / "server.log"
     log = open(log_path, "wb")  # noqa: SIM115  (kept open for the process's lifetime)
@@ -121,24 +134,37 @@ def _results_of(revision: int):
     return lambda m: f"**Revision {revision}**" in str(m.get("updates", {}).get("_markdown", ""))
 
 
-def main(drags: int | None = None, puts: int | None = None) -> dict[str, float]:
+def _drawn(ws, quiet_s: float = 0.5, timeout: float = 60.0) -> float:
+    """``perf_counter`` time of the last message before the client received nothing for ``quiet_s``."""
+    deadline = time.monotonic() + timeout
+    n, since = ws.count(), time.monotonic()
+    while time.monotonic() - since < quiet_s and time.monotonic() < deadline:
+        time.sleep(0.01)
+        if ws.count() != n:
+            n, since = ws.count(), time.monotonic()
+    return ws.messages[-1][0]
+
+
+def _round(drags: int, puts: int, ldraw_dir: str | None) -> dict[str, list[float]]:
+    """One server, one configuration: the open, drag and PUT latencies (ms)."""
     from pibrick.web.scene.wsclient import SceneWsClient
 
-    drags = drags or int(os.environ.get("PIBRICK_BENCH_DRAGS", "50"))
-    puts = puts or int(os.environ.get("PIBRICK_BENCH_PUTS", "20"))
     with tempfile.TemporaryDirectory(prefix="pibrick-bench-scene-") as tmp:
-        proc, url, scene_port = _start(Path(tmp))
+        proc, url, scene_port = _start(Path(tmp), ldraw_dir)
         try:
             with httpx.Client(base_url=url, timeout=10) as http:
                 created = http.post("/api/v1/configurations", json={"preset": "6x2-tag"}).json()
                 cid, rev = created["id"], created["revision"]
+                t_open = time.perf_counter()
                 with SceneWsClient(scene_port, cid) as ws:
-                    ws.wait_for(_results_of(rev), timeout=30)
+                    ws.wait_for(_results_of(rev), timeout=60)
+                    open_ms = [(_drawn(ws) - t_open) * 1000]
                     owner = ws.owner_of("/chassis/drive")
                     page = _PagePoller(url, cid)
                     page.start()
                     scene_ms: list[float] = []
                     page_ms: list[float] = []
+                    drawn_ms: list[float] = []
                     for i in range(drags + 3):  # 3 warm-up drags
                         x = 0.088 if i % 2 == 0 else 0.104
                         n = ws.count()
@@ -146,10 +172,12 @@ def main(drags: int | None = None, puts: int | None = None) -> dict[str, float]:
                         t_end = ws.drag("/chassis/drive", [x], owner)
                         t_scene, _ = ws.wait_for(_results_of(rev + 1), start=n, timeout=10)
                         t_page = page.wait(timeout=10)
+                        t_drawn = _drawn(ws, quiet_s=0.15)
                         rev += 1
                         if i >= 3:
                             scene_ms.append((t_scene - t_end) * 1000)
                             page_ms.append((t_page - t_end) * 1000)
+                            drawn_ms.append((t_drawn - t_end) * 1000)
                     page.stop.set()
                     put_ms: list[float] = []
                     rng = random.Random(6)
@@ -179,20 +207,42 @@ def main(drags: int | None = None, puts: int | None = None) -> dict[str, float]:
                 proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 proc.kill()
-    print(_line("drag release -> scene results updated", scene_ms))
-    print(_line("drag release -> API serves new revision", page_ms))
-    print(_line("API PUT (page edit) -> module moved in scene", put_ms))
-    p95 = max(_pct(scene_ms, 95), _pct(page_ms, 95))
-    verdict = "meets" if p95 <= TARGET_P95_MS else "misses"
-    print(f"drag release p95 {p95:.1f} ms {verdict} the target of {TARGET_P95_MS:.0f} ms")
-    return {
-        "scene_p50_ms": _pct(scene_ms, 50),
-        "scene_p95_ms": _pct(scene_ms, 95),
-        "page_p50_ms": _pct(page_ms, 50),
-        "page_p95_ms": _pct(page_ms, 95),
-        "put_p50_ms": _pct(put_ms, 50),
-        "put_p95_ms": _pct(put_ms, 95),
-    }
+    return {"open": open_ms, "scene": scene_ms, "drawn": drawn_ms, "page": page_ms, "put": put_ms}
+
+
+def main(drags: int | None = None, puts: int | None = None, ldraw_dir: str | None = None) -> dict[str, float]:
+    drags = drags or int(os.environ.get("PIBRICK_BENCH_DRAGS", "50"))
+    puts = puts or int(os.environ.get("PIBRICK_BENCH_PUTS", "20"))
+    rounds = int(os.environ.get("PIBRICK_BENCH_ROUNDS", "2"))
+    ldraw_dir = ldraw_dir or os.environ.get("PIBRICK_BENCH_LDRAWDIR") or os.environ.get("LDRAWDIR") or None
+    if ldraw_dir is not None and not (Path(ldraw_dir) / "parts").is_dir():
+        raise SystemExit(f"LDRAWDIR {ldraw_dir} has no parts folder")
+    modes = {"shapes": None} if ldraw_dir is None else {"shapes": None, "meshes": ldraw_dir}
+    pooled: dict[str, dict[str, list[float]]] = {m: {"open": [], "scene": [], "drawn": [], "page": [], "put": []} for m in modes}
+    for _ in range(rounds if ldraw_dir is not None else 1):  # alternating: shapes, meshes, shapes, ...
+        for mode, lib in modes.items():
+            for key, ms in _round(drags, puts, lib).items():
+                pooled[mode][key] += ms
+    out: dict[str, float] = {}
+    for mode, ms in pooled.items():
+        print(f"-- {mode}" + ("" if modes[mode] is None else f" (LDRAWDIR={modes[mode]})"))
+        print(_line("open -> scene drawn", ms["open"]))
+        print(_line("drag release -> scene results updated", ms["scene"]))
+        print(_line("drag release -> scene redrawn (last message)", ms["drawn"]))
+        print(_line("drag release -> API serves new revision", ms["page"]))
+        print(_line("API PUT (page edit) -> module moved in scene", ms["put"]))
+        p95 = max(_pct(ms["scene"], 95), _pct(ms["page"], 95))
+        verdict = "meets" if p95 <= TARGET_P95_MS else "misses"
+        print(f"{mode}: drag release p95 {p95:.1f} ms {verdict} the target of {TARGET_P95_MS:.0f} ms")
+        prefix = "" if mode == "shapes" else "meshes_"
+        for key in ("scene", "drawn", "page", "put"):
+            out[f"{prefix}{key}_p50_ms"] = _pct(ms[key], 50)
+            out[f"{prefix}{key}_p95_ms"] = _pct(ms[key], 95)
+        out[f"{prefix}open_ms"] = _pct(ms["open"], 50)
+    if "meshes" in pooled:
+        ratio = _pct(pooled["meshes"]["scene"], 95) / _pct(pooled["shapes"]["scene"], 95)
+        print(f"drag release -> scene results p95, meshes / shapes: {ratio:.2f}")
+    return out
 
 
 if __name__ == "__main__":

@@ -1,11 +1,13 @@
 """The viser scene in a real browser (Debian chromium via Playwright, fixtures in conftest.py).
 
 * the scene page renders a non-empty WebGL canvas (a screenshot that is not blank: many distinct
-  colours and a clear spread of brightness), saved as docs/scene.png for the README;
+  colours and a clear spread of brightness) with the simplified shapes and with the parts' real
+  LDraw meshes (the LDraw library of tests/conftest.py); the meshes' screenshot is saved as
+  docs/scene.png for the README;
 * a drag with the mouse: the drive axle's gizmo arrow is projected to pixels with the client's
   camera (``client.camera``: pose, vertical fov, image size; pinhole model, OpenCV camera axes as
   viser uses them), then pressed, moved along the chassis and released; the scene's callbacks
-  snap, check and save a new revision.
+  snap, check and save a new revision (with the real meshes when a library is found, else the shapes).
 """
 
 from __future__ import annotations
@@ -28,12 +30,27 @@ pytestmark = pytest.mark.browser
 DOCS = Path(__file__).resolve().parents[2] / "docs"
 
 
+def _library(request, parts: str):
+    """The LDraw library for ``parts`` = "meshes" (skips without one), None for "shapes", the
+    library if one is found else None for "any"."""
+    if parts == "shapes":
+        return None
+    try:
+        return request.getfixturevalue("ldraw_library")
+    except pytest.skip.Exception:
+        if parts == "meshes":
+            raise
+        return None
+
+
 @pytest.fixture
-def scene(tmp_path):
+def scene(tmp_path, request):
+    parts = getattr(request, "param", "any")
+    library = _library(request, parts)
     store = open_store(None, tmp_path)
     cfg = preset_configuration("6x2-tag")
     stored = store.create(cfg.name, configuration_to_dict(cfg))
-    svc = SceneService(lambda: store, host="127.0.0.1", port=0).start()
+    svc = SceneService(lambda: store, host="127.0.0.1", port=0, library=library).start()
     yield svc, store, stored
     svc.stop()
     store.close()
@@ -80,8 +97,9 @@ def _project(camera, point) -> tuple[float, float]:
     return (0.5 * camera.image_width + f * pc[0] / pc[2], 0.5 * camera.image_height + f * pc[1] / pc[2])
 
 
-def test_the_scene_page_renders_a_non_empty_canvas(scene_page, tmp_path):
-    page, _ = scene_page
+@pytest.mark.parametrize("scene", ["shapes", "meshes"], indirect=True)
+def test_the_scene_page_renders_a_non_empty_canvas(scene, scene_page, tmp_path):
+    page, session = scene_page
     canvas = page.locator("canvas[data-engine]").first
     box = canvas.bounding_box()
     assert box["width"] > 400 and box["height"] > 300
@@ -91,8 +109,9 @@ def test_the_scene_page_renders_a_non_empty_canvas(scene_page, tmp_path):
     colours = len(np.unique(shot.reshape(-1, 3), axis=0))
     # a blank (single-colour) canvas has 1 colour and std 0; the truck, grid and ghost give many
     assert colours > 200 and shot.std() > 10
-    # the README's screenshot is refreshed only on request (PIBRICK_WRITE_DOCS=1): tests leave the tree clean
-    out = DOCS / "scene.png" if os.environ.get("PIBRICK_WRITE_DOCS") == "1" else tmp_path / "scene.png"
+    # the README's screenshot (the real meshes) is refreshed only on request (PIBRICK_WRITE_DOCS=1): tests leave the tree clean
+    docs = os.environ.get("PIBRICK_WRITE_DOCS") == "1" and session.library is not None
+    out = DOCS / "scene.png" if docs else tmp_path / "scene.png"
     out.parent.mkdir(exist_ok=True)
     page.screenshot(path=str(out), timeout=60_000)
     assert out.stat().st_size > 10_000

@@ -215,3 +215,25 @@ def test_without_a_library_the_scene_keeps_the_shapes_and_says_so(store):
     finally:
         client.close()
         svc.stop()
+
+
+def test_the_app_gives_its_scene_the_library_of_its_ldrawdir_setting(tmp_path, ldraw_dir):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from fastapi.testclient import TestClient
+    from pibrick.server.app import create_app
+    from pibrick.server.settings import Settings
+
+    on = create_app(Settings(data_dir=tmp_path / "a", scene_enabled=True, scene_port=0, ldraw_dir=ldraw_dir))
+    with TestClient(on, base_url="http://127.0.0.1"):
+        assert on.state.scene.library is not None and on.state.scene.library.root == ldraw_dir
+    off = create_app(Settings(data_dir=tmp_path / "b", scene_enabled=True, scene_port=0, ldraw_dir=None))
+    with TestClient(off, base_url="http://127.0.0.1"):
+        assert off.state.scene.library is None
+    empty = tmp_path / "not-a-library"  # a folder without parts/: the shapes
+    empty.mkdir()
+    bad = create_app(Settings(data_dir=tmp_path / "c", scene_enabled=True, scene_port=0, ldraw_dir=empty))
+    with TestClient(bad, base_url="http://127.0.0.1"):
+        assert bad.state.scene.library is None

@@ -299,7 +299,8 @@ def parts_note(library: LdrawLibrary | None) -> str:
     """The panel's line saying which parts the scene draws."""
     if library is None:
         return "Parts: simplified shapes (no LDraw library; set `LDRAWDIR` for the real parts)."
-    return f"Parts: real LDraw meshes from `{library.root}` ({library.file_count} files)."
+    # the folder itself is not shown (the server's log names it): the scene is not the place for host paths
+    return f"Parts: real LDraw meshes (the `LDRAWDIR` library, {library.file_count} files)."
 
 
 def _corners(prim: Any) -> list[tuple[float, float, float]]:
