@@ -106,7 +106,7 @@ class Settings(BaseSettings):
         validation_alias=AliasChoices("LDRAWDIR", "ldraw_dir"),
         description=(
             "The LDraw parts library (LDRAWDIR, the variable LDraw tools use): a folder with parts/ and p/; unset "
-            "or empty: none, the pictures use simplified shapes"
+            "or empty: none, the instruction pictures and the 3D scene use simplified shapes"
         ),
     )
     source_date_epoch: int = Field(
