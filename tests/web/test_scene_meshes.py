@@ -212,6 +212,7 @@ def test_without_a_library_the_scene_keeps_the_shapes_and_says_so(store):
         assert [n for n in handles if _SHAPE.match(n) and n.startswith("/frame/")]
         assert not any("/parts" in n or n.startswith("/frame/beams") for n in handles)
         assert "simplified shapes" in session.gui_parts.content and "LDRAWDIR" in session.gui_parts.content
+        assert session.gui_parts_mode is None  # nothing to choose without a library
     finally:
         client.close()
         svc.stop()
@@ -237,3 +238,22 @@ def test_the_app_gives_its_scene_the_library_of_its_ldrawdir_setting(tmp_path, l
     bad = create_app(Settings(data_dir=tmp_path / "c", scene_enabled=True, scene_port=0, ldraw_dir=empty))
     with TestClient(bad, base_url="http://127.0.0.1"):
         assert bad.state.scene.library is None
+
+
+def test_the_panel_switches_between_the_real_parts_and_the_shapes(store, ldraw_library):
+    svc, client, session, _ = _open(store, "6x2-tag", ldraw_library)
+    try:
+        handles = session.client.scene._handle_from_node_name
+        assert session.gui_parts_mode is not None and session.gui_parts_mode.value == "real parts"
+        session.set_parts(False)
+        assert "/chassis/tag/p0" in handles and "/frame/p0" in handles
+        assert not [n for n in handles if "/parts/" in n or n.startswith("/frame/beams")]
+        assert "simplified shapes" in session.gui_parts.content
+        assert session.position_mm == {"front": 0.0, "drive": 120.0, "tag": 176.0, "ev3": 48.0}  # nothing moved
+        session.set_parts(True)
+        assert "/chassis/tag/parts/c0" in handles and "/frame/beams/c0" in handles
+        assert not [n for n in handles if _SHAPE.match(n)]
+        assert session.gui_parts.content == parts_note(ldraw_library)
+    finally:
+        client.close()
+        svc.stop()

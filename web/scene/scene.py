@@ -24,7 +24,10 @@ in the part's colour), merged per scene node and colour: ``/chassis/<id>/parts/c
 per frame pin ``/frame/pin_<x>_<y>/c<k>``, ``/trailer/<group>/c<k>``. Without one the simplified
 shapes of :mod:`pibrick.core.lego.geometry` are drawn (``/chassis/<id>/p<j>``, ``/frame/p<i>``).
 Either way a module's parts move with its transform controls as one node, and the panel's
-"Parts" line says which is drawn. The camera's extent and the ground come from the parts'
+"Parts" line says which is drawn. With a library the panel's "Parts" choice switches to the
+shapes and back (:meth:`SceneSession.set_parts`): in a browser without a GPU (software WebGL)
+the real meshes, about 190,000 triangles for the ``6x2-tag`` preset, draw about one frame a
+second where the shapes draw thirty (``bench/bench_scene_fps.py``). The camera's extent and the ground come from the parts'
 envelopes (the catalogue's LDraw bounding boxes) in both cases.
 
 Drag rules (the callbacks only call the core)
@@ -80,6 +83,7 @@ from .trailer import draw_trailer
 __all__ = [
     "ADDABLE_KINDS",
     "MM",
+    "PARTS_CHOICES",
     "DragOutcome",
     "SceneSession",
     "cylinder_mesh",
@@ -295,10 +299,16 @@ def _add_part_meshes(
     return node
 
 
-def parts_note(library: LdrawLibrary | None) -> str:
+#: The panel's "Parts" choices (with an LDraw library).
+PARTS_CHOICES = ("real parts", "simplified shapes")
+
+
+def parts_note(library: LdrawLibrary | None, meshes: bool = True) -> str:
     """The panel's line saying which parts the scene draws."""
     if library is None:
         return "Parts: simplified shapes (no LDraw library; set `LDRAWDIR` for the real parts)."
+    if not meshes:
+        return "Parts: simplified shapes (chosen above; the `LDRAWDIR` library has the real parts)."
     # the folder itself is not shown (the server's log names it): the scene is not the place for host paths
     return f"Parts: real LDraw meshes (the `LDRAWDIR` library, {library.file_count} files)."
 
@@ -360,6 +370,7 @@ class SceneSession:
         self.client = client
         self.embed = embed
         self.library = library
+        self.use_meshes = library is not None  # the panel's "Parts" choice (with a library)
         self.extent: tuple[np.ndarray, np.ndarray] | None = None  # scene-unit box of what is drawn
         self._store = store
         self._on_change = on_change
@@ -413,6 +424,13 @@ class SceneSession:
             self.gui_module = gui.add_dropdown("Module", ("(none)",))
             self.gui_remove = gui.add_button("Remove module")
         self.gui_status = gui.add_markdown("")
+        self.gui_parts_mode = None
+        if self.library is not None:
+            self.gui_parts_mode = gui.add_dropdown(
+                "Parts", PARTS_CHOICES, initial_value=PARTS_CHOICES[0],
+                hint="Real parts: the LDraw meshes; shapes: boxes and cylinders, far lighter in a browser without a GPU",
+            )
+            self.gui_parts_mode.on_update(self._gui_parts)
         self.gui_parts = gui.add_markdown(parts_note(self.library))
         with gui.add_folder("Results"):
             self.gui_results = gui.add_markdown("")
@@ -433,6 +451,27 @@ class SceneSession:
         self.gui_add.on_click(self._gui_add)
         self.gui_remove.on_click(self._gui_remove)
         self.refresh_config_list()
+
+    @property
+    def parts_library(self) -> LdrawLibrary | None:
+        """The library the parts are drawn from: None when there is none or the panel chose shapes."""
+        return self.library if self.use_meshes else None
+
+    def _gui_parts(self, _event: Any) -> None:
+        if self.gui_parts_mode is not None:
+            self.set_parts(self.gui_parts_mode.value == PARTS_CHOICES[0])
+
+    def set_parts(self, meshes: bool) -> None:
+        """Draw the real meshes (``meshes``, with a library) or the simplified shapes, and redraw."""
+        with self.lock:
+            meshes = bool(meshes) and self.library is not None
+            if meshes == self.use_meshes:
+                return
+            self.use_meshes = meshes
+            self.gui_parts.content = parts_note(self.library, meshes)
+            if self.config is not None:
+                self._layout_key = None  # every part drawn anew
+                self._draw(self.config, lego_build(self.config))
 
     def _status(self, text: str) -> None:
         self.message = text
@@ -627,8 +666,8 @@ class SceneSession:
         for prim in frame_primitives(build):  # the frame's extent, for the camera
             bounds.extend(_corners(prim))
         add_parts = None
-        if self.library is not None:
-            lib = self.library
+        if self.parts_library is not None:
+            lib = self.parts_library
 
             def add_parts(scene_: Any, name: str, parts: Any) -> Any:  # real meshes, the envelopes noting the extent
                 bounds.extend(c for p, off in parts for c in _corners(_moved(part_primitive(p), _shifted(p, off))))
@@ -658,15 +697,15 @@ class SceneSession:
             motor = self._motor_offsets(build)[mid]
             groups = [pl.group for pl in pm.spec.placements]
             motor_node = None
-            if self.library is not None:  # the real meshes, one node for the module's parts and one for a motor
+            if self.parts_library is not None:  # the real meshes, one node for the module's parts and one for a motor
                 design = module_design(build, pm)  # its parts are the primitives' parts, in order
                 in_motor = [j < len(groups) and groups[j] == "motor" for j in range(len(design.parts))]
-                _add_part_meshes(scene, self.library, f"{module_node_name(mid)}/parts",
+                _add_part_meshes(scene, self.parts_library, f"{module_node_name(mid)}/parts",
                                  [(p, (0.0, 0.0, 0.0)) for p, m in zip(design.parts, in_motor) if not m])
                 if any(in_motor):
                     motor_node = scene.add_frame(f"{module_node_name(mid)}/motor", show_axes=False, position=(motor * MM, 0.0, 0.0))
                     self._motor_nodes[mid] = motor_node
-                    _add_part_meshes(scene, self.library, f"{module_node_name(mid)}/motor/parts",
+                    _add_part_meshes(scene, self.parts_library, f"{module_node_name(mid)}/motor/parts",
                                      [(p, (-motor, 0.0, 0.0)) for p, m in zip(design.parts, in_motor) if m])
             for j, prim in enumerate(primitives):
                 name = f"{module_node_name(mid)}/p{j}"
@@ -678,7 +717,7 @@ class SceneSession:
                     c = prim.centre_mm
                     prim = _moved(prim, (c[0] - motor, c[1], c[2]))
                     name = f"{module_node_name(mid)}/motor/p{j}"
-                if self.library is None:
+                if self.parts_library is None:
                     _add_primitive(scene, name, prim)
                 lo = prim.centre_mm[2] - (prim.size_mm[2] / 2 if isinstance(prim, Box) else prim.radius_mm)
                 zmin = min(zmin, lo)
@@ -717,7 +756,7 @@ class SceneSession:
                 want[f"/frame/pin_{prim.centre_mm[0]:g}_{prim.centre_mm[1]:g}"] = (i, prim)
             else:
                 beams.append((i, prim))
-        lib = self.library
+        lib = self.parts_library
         parts = frame_design(build).parts if lib is not None else ()  # the primitives' parts, in order
         if self._frame_pins is None:
             if lib is not None:
