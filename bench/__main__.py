@@ -12,6 +12,7 @@ from . import (
     bench_page,
     bench_report,
     bench_scene,
+    bench_scene_fps,
     bench_server,
     bench_sweep,
     bench_sweeps_http,
@@ -20,7 +21,7 @@ from . import (
 
 def main() -> None:
     for mod in (bench_analysis, bench_sweep, bench_sweeps_http, bench_optimise, bench_optimise_jobs, bench_server,
-                bench_report, bench_instructions, bench_scene, bench_page, bench_auth, bench_load):
+                bench_report, bench_instructions, bench_scene, bench_scene_fps, bench_page, bench_auth, bench_load):
         print(f"== {mod.__name__} ==")
         mod.main()
         print()
