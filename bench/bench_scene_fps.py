@@ -9,6 +9,10 @@ the mouse orbits the camera. Modes ``shapes`` (no library) and ``meshes`` (the p
 meshes, the library of ``LDRAWDIR`` or ``PIBRICK_BENCH_LDRAWDIR``) alternate
 ``PIBRICK_BENCH_ROUNDS`` times (default 2). Prints frames per second and the median frame
 interval per mode; the machine's other work moves the figures, so compare the modes of one run.
+
+For scale, each round also draws one synthetic mesh (a wavy square sheet, 0.2 m, of
+``PIBRICK_BENCH_SHEET`` triangles, default 60,000; one ``add_mesh_simple`` on a bare viser server)
+and counts its frames the same way (idle only).
 """
 
 from __future__ import annotations
@@ -78,6 +82,41 @@ def _frames(pw, library) -> list[tuple[str, float, float]]:
     return out
 
 
+def _sheet(n_triangles: int) -> tuple[object, object]:
+    import numpy as np
+
+    side = max(1, round((n_triangles / 2) ** 0.5))
+    x = np.linspace(0.0, 0.2, side + 1)
+    gx, gy = np.meshgrid(x, x)
+    gz = 0.01 * np.sin(gx * 200) * np.cos(gy * 200)
+    verts = np.stack([gx.ravel(), gy.ravel(), gz.ravel()], axis=1).astype(np.float32)
+    i, j = np.meshgrid(np.arange(side), np.arange(side))
+    a = (j * (side + 1) + i).ravel()
+    faces = np.concatenate([np.stack([a, a + 1, a + side + 2], 1), np.stack([a, a + side + 2, a + side + 1], 1)])
+    return verts, faces.astype(np.uint32)
+
+
+def _sheet_frames(pw, n_triangles: int) -> float:
+    """Frames per second (idle) of one synthetic mesh of ``n_triangles`` on a bare viser server."""
+    import viser
+
+    srv = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    verts, faces = _sheet(n_triangles)
+    srv.scene.add_mesh_simple("/sheet", verts, faces, flat_shading=True, side="double", cast_shadow=False, receive_shadow=False)
+    srv.initial_camera.position = (0.3, 0.3, 0.3)
+    srv.initial_camera.look_at = (0.1, 0.1, 0.0)
+    browser = pw.chromium.launch(executable_path=_CHROMIUM, headless=True, args=_ARGS)
+    try:
+        page = browser.new_context(viewport={"width": 1280, "height": 800}).new_page()
+        page.goto(f"http://127.0.0.1:{srv.get_port()}/")
+        page.wait_for_selector("canvas[data-engine]", timeout=60_000)
+        page.wait_for_timeout(5000)
+        return len(page.evaluate(_COUNT_JS)) / 3.0
+    finally:
+        browser.close()
+        srv.stop()
+
+
 def main() -> dict[str, float]:
     from pibrick.server.rendering.ldraw_library import library_at
     from playwright.sync_api import sync_playwright
@@ -89,10 +128,13 @@ def main() -> dict[str, float]:
     rounds = int(os.environ.get("PIBRICK_BENCH_ROUNDS", "2"))
     modes = {"shapes": None} if library is None else {"shapes": None, "meshes": library}
     seen: dict[str, list[tuple[str, float, float]]] = {m: [] for m in modes}
+    sheet_n = int(os.environ.get("PIBRICK_BENCH_SHEET", "60000"))
+    sheet: list[float] = []
     with sync_playwright() as pw:
         for _ in range(rounds):
             for mode, lib in modes.items():
                 seen[mode] += _frames(pw, lib)
+            sheet.append(_sheet_frames(pw, sheet_n))
     out: dict[str, float] = {}
     for mode, rows in seen.items():
         for phase in ("idle", "orbit"):
@@ -101,6 +143,8 @@ def main() -> dict[str, float]:
             print(f"{mode:<7} {phase:<6} frames/s {' / '.join(f'{v:.1f}' for v in fps)}   "
                   f"median frame interval {' / '.join(f'{v:.0f}' for v in gap)} ms")
             out[f"{mode}_{phase}_fps"] = statistics.median(fps)
+    print(f"one synthetic mesh of {sheet_n} triangles: frames/s {' / '.join(f'{v:.1f}' for v in sheet)}")
+    out["sheet_fps"] = statistics.median(sheet)
     return out
 
 
