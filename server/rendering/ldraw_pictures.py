@@ -5,12 +5,15 @@ A small software renderer with numpy: every placed part's triangles (from the li
 box of its catalogue envelope) are turned into the design's frame (the placement's rotation, its
 origin from the envelope centre as the LDraw writer does; the triangles inside pin and axle holes
 left out, :meth:`~pibrick.server.rendering.ldraw_library.LdrawLibrary.picture_mesh`), seen in an orthographic view from the
-front left, above, and rasterised into a depth buffer. Each triangle is shaded by the angle
-between its normal and a fixed light (two-sided, ambient 0.45 + diffuse 0.55); the outlines are
-drawn where the part under a pixel changes or the depth jumps, as LPub3D-style instructions show
-them. In a step picture the parts of earlier steps are faded towards white and the step's new
-parts keep their colours, with a callout panel of the step's parts (one small picture of each,
-``n x``) on the right. The output is PNG.
+front left, above, and rasterised into a depth buffer in one vectorised pass over all the
+picture's triangles (:func:`_rasterise`: one span per triangle and pixel row, no Python loop per
+part or triangle). Each triangle is shaded by the angle between its normal and a fixed light
+(two-sided, ambient 0.45 + diffuse 0.55); a placed part's view coordinates and shaded colours are
+cached per library (:func:`_placed`), so each picture only scales, rasterises and composes. The
+outlines are drawn where the part under a pixel changes or the depth jumps, as LPub3D-style
+instructions show them. In a step picture the parts of earlier steps are faded towards white and
+the step's new parts keep their colours, with a callout panel of the step's parts (one small
+picture of each, ``n x``) on the right. The output is PNG.
 
 Colours come from the library's ``LDConfig.ldr`` (``0 !COLOUR ... CODE c VALUE #rrggbb``); 16 in
 a part is the colour it is placed with.
@@ -35,7 +38,7 @@ __all__ = ["PictureItem", "render_design_png", "render_parts_png"]
 
 _LDU_PER_MM = 2.5
 _LIGHT = np.array([-0.45, -0.8, -0.35])  # towards the light: front, up, left (LDraw y down)
-_SUB_PX = 16.0  # triangles are split until their screen box is at most this many pixels
+_EPS_PX = 1e-7  # pixel centres this close outside a triangle still count as inside
 _COLOUR_RE = re.compile(r"^0\s+!COLOUR\s+\S+\s+CODE\s+(\d+)\s+VALUE\s+#([0-9A-Fa-f]{6})", re.MULTILINE)
 
 
@@ -81,8 +84,27 @@ def _part_triangles(lib: LdrawLibrary, number: str) -> tuple[np.ndarray, np.ndar
     return mesh.triangles, mesh.tri_colours
 
 
+def _view_axes() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    # camera ahead (-x), left (-z) and above (-y) of the model, looking at it
+    f = np.array([1.0, 0.75, 1.0])
+    f /= np.linalg.norm(f)
+    up_world = np.array([0.0, -1.0, 0.0])
+    right = np.cross(f, up_world)
+    right /= np.linalg.norm(right)
+    up = np.cross(right, f)
+    return right, up, f
+
+
+#: World (LDU) to view coordinates: rows screen right, screen down (y grows downwards), depth
+#: (larger is farther); the picture then only scales and shifts the first two.
+_VIEW = np.stack([_view_axes()[0], -_view_axes()[1], _view_axes()[2]])
+
+
 def _placed(lib: LdrawLibrary, p: PlacedPart, offset: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """World triangles (LDU) and RGB (0-1) of one placed part, cached per library."""
+    """One placed part's triangles in view coordinates (:data:`_VIEW`, LDU; shape (3 coordinates,
+    3 vertices, n triangles)) and their shaded RGB (0-1, (n, 3)), cached per library: neither
+    depends on the picture's size or on the other parts. Shading: the angle between the
+    triangle's normal and the light, two-sided, ambient 0.45 + diffuse 0.55."""
     cache = getattr(lib, "_pibrick_placed", None)
     if cache is None:
         cache = lib._pibrick_placed = {}  # type: ignore[attr-defined]
@@ -98,152 +120,133 @@ def _placed(lib: LdrawLibrary, p: PlacedPart, offset: tuple[float, float, float]
     codes = np.where(c == 16, p.colour, c)
     uniq, inv = np.unique(codes, return_inverse=True)
     lut = np.array([pal.get(int(code), rgb_of(int(code))) for code in uniq], dtype=float).reshape(-1, 3) / 255.0
-    out = (t @ m.T + origin, lut[inv.ravel()])
+    world = t @ m.T + origin
+    normal = np.cross(world[:, 1] - world[:, 0], world[:, 2] - world[:, 0])
+    norm = np.linalg.norm(normal, axis=1)
+    normal = normal / np.where(norm > 0, norm, 1.0)[:, None]
+    k = 0.45 + 0.55 * np.abs(normal @ (_LIGHT / np.linalg.norm(_LIGHT)))
+    shaded = np.clip(lut[inv.ravel()] * k[:, None], 0.0, 1.0)
+    view = np.ascontiguousarray((world @ _VIEW.T).transpose(2, 1, 0))
+    out = (view, shaded)
     if len(cache) > 4096:
         cache.clear()
     cache[key] = out
     return out
 
 
-def _world(items: Sequence[PictureItem], lib: LdrawLibrary) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """World triangles (LDU), their RGB (0-1), part index and fade flag."""
-    tris, cols, ids, fade = [], [], [], []
-    for k, it in enumerate(items):
-        t, rgb = _placed(lib, it.part, tuple(float(v) for v in it.offset_mm))  # type: ignore[arg-type]
-        tris.append(t)
+def _world(items: Sequence[PictureItem], lib: LdrawLibrary) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The items' triangles in view coordinates ((3, 3, n), :func:`_placed`), their shaded RGB
+    and the index of the item each belongs to."""
+    views, cols = [], []
+    for it in items:
+        v, rgb = _placed(lib, it.part, tuple(float(x) for x in it.offset_mm))  # type: ignore[arg-type]
+        views.append(v)
         cols.append(rgb)
-        ids.append(np.full(len(t), k, dtype=np.int32))
-        fade.append(np.full(len(t), it.faded))
-    if not tris:
-        return np.zeros((0, 3, 3)), np.zeros((0, 3)), np.zeros(0, dtype=np.int32), np.zeros(0, dtype=bool)
-    return np.concatenate(tris), np.concatenate(cols), np.concatenate(ids), np.concatenate(fade)
+    if not views:
+        return np.zeros((3, 3, 0)), np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    ids = np.repeat(np.arange(len(views)), [v.shape[2] for v in views])
+    return np.concatenate(views, axis=2), np.concatenate(cols), ids
 
 
-def _view_axes() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    # camera ahead (-x), left (-z) and above (-y) of the model, looking at it
-    f = np.array([1.0, 0.75, 1.0])
-    f /= np.linalg.norm(f)
-    up_world = np.array([0.0, -1.0, 0.0])
-    right = np.cross(f, up_world)
-    right /= np.linalg.norm(right)
-    up = np.cross(right, f)
-    return right, up, f
+def _expand(counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For ``counts[i]`` entries of each owner ``i``: (owner of each entry, its 0-based place in its owner)."""
+    owner = np.repeat(np.arange(len(counts)), counts)
+    start = np.cumsum(counts) - counts
+    return owner, np.arange(len(owner)) - start[owner]
 
 
-def _subdivide(p: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Split screen triangles (n, 3, 3: x px, y px, depth) until each spans at most _SUB_PX pixels."""
-    done_p, done_i = [], []
-    for _ in range(12):
-        span = (p[:, :, :2].max(axis=1) - p[:, :, :2].min(axis=1)).max(axis=1)
-        small = span <= _SUB_PX
-        done_p.append(p[small])
-        done_i.append(idx[small])
-        p, idx = p[~small], idx[~small]
-        if not len(p):
-            break
-        a, b, c = p[:, 0], p[:, 1], p[:, 2]
-        ab, bc, ca = (a + b) / 2, (b + c) / 2, (c + a) / 2
-        p = np.concatenate([np.stack(t, axis=1) for t in ((a, ab, ca), (ab, b, bc), (ca, bc, c), (ab, bc, ca))])
-        idx = np.tile(idx, 4)
-    done_p.append(p)
-    done_i.append(idx)
-    return np.concatenate(done_p), np.concatenate(done_i)
+def _slope(x0: np.ndarray, y0: np.ndarray, x1: np.ndarray, y1: np.ndarray) -> np.ndarray:
+    """dx/dy of the edges (x0, y0)-(x1, y1); 0 for horizontal edges."""
+    dy = y1 - y0
+    flat = dy == 0
+    return np.where(flat, 0.0, (x1 - x0) / np.where(flat, 1.0, dy))
 
 
-def _raster_bucket(
-    t: np.ndarray, ti: np.ndarray, n: tuple[int, int], w: int, h: int, zbuf: np.ndarray, ibuf: np.ndarray
-) -> None:
-    """Rasterise screen triangles whose pixel box fits an ``n`` = (columns, rows) grid into the buffers."""
-    gx, gy = np.meshgrid(np.arange(n[0]), np.arange(n[1]))
-    gx, gy = gx.ravel(), gy.ravel()
-    x0 = np.floor(t[:, :, 0].min(axis=1)).astype(np.int64)
-    y0 = np.floor(t[:, :, 1].min(axis=1)).astype(np.int64)
-    px = x0[:, None] + gx[None, :]
-    py = y0[:, None] + gy[None, :]
-    cx, cy = px + 0.5, py + 0.5
-    (ax, ay, az), (bx, by, bz), (qx, qy, qz) = (t[:, k, :].T for k in range(3))
-    den = (by - qy) * (ax - qx) + (qx - bx) * (ay - qy)
-    ok = np.abs(den) > 1e-12
-    den = np.where(ok, den, 1.0)
-    dx, dy = cx - qx[:, None], cy - qy[:, None]
-    l1 = ((by - qy)[:, None] * dx + (qx - bx)[:, None] * dy) / den[:, None]
-    l2 = ((qy - ay)[:, None] * dx + (ax - qx)[:, None] * dy) / den[:, None]
-    l3 = 1.0 - l1 - l2
-    inside = ok[:, None] & (l1 >= -1e-9) & (l2 >= -1e-9) & (l3 >= -1e-9) & (px >= 0) & (px < w) & (py >= 0) & (py < h)
-    z = l1 * az[:, None] + l2 * bz[:, None] + l3 * qz[:, None]
-    pix = (py * w + px)[inside]
-    depth = z[inside]
-    tid = np.broadcast_to(ti[:, None], inside.shape)[inside]
-    _merge(pix, depth, tid, zbuf, ibuf)
+def _rasterise(v: np.ndarray, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
+    """Depth buffer and triangle index buffer (-1: background) of screen triangles ``v``
+    ((3, 3, n): x px, y px and depth, smaller nearer, of each triangle's 3 vertices), all
+    triangles in one vectorised pass.
 
-
-def _merge(pix: np.ndarray, depth: np.ndarray, tid: np.ndarray, zbuf: np.ndarray, ibuf: np.ndarray) -> None:
-    """Depth test of candidate pixels: the nearest candidate of each pixel wins (assigned far to
-    near, so for repeated pixels the last, nearest one stays)."""
-    sel = depth < zbuf[pix]
-    pix, depth, tid = pix[sel], depth[sel], tid[sel]
-    order = np.argsort(-depth, kind="stable")
-    zbuf[pix[order]] = depth[order]
-    ibuf[pix[order]] = tid[order]
-
-
-def _rasterise(scr: np.ndarray, w: int, h: int) -> tuple[np.ndarray, np.ndarray]:
-    """Depth buffer and triangle index buffer (-1: background) of screen triangles."""
-    scr, tri_of = _subdivide(scr, np.arange(len(scr)))
+    A triangle inside one pixel cell is splatted on that pixel at its mean depth (so thin
+    features do not vanish). Every other triangle covers the pixel centres inside it (edges
+    included): its vertices sorted by y, each pixel row it crosses is one span between its long
+    edge (top to bottom vertex) and its short edge (top to middle, then middle to bottom), and
+    each pixel of a span gets the depth of the triangle's plane there (an edge-on triangle, of
+    no area on the screen, its mean depth). The nearest candidate of each pixel wins
+    (``np.minimum.at`` over all candidates; of equal depths the later triangle's index stays).
+    """
     zbuf = np.full(w * h, np.inf)
     ibuf = np.full(w * h, -1, dtype=np.int64)
-    lo = np.floor(scr[:, :, :2].min(axis=1))
-    cells = np.maximum(np.ceil(scr[:, :, :2].max(axis=1)) - lo, 1).astype(np.int64)  # (columns, rows)
-    one = (cells[:, 0] == 1) & (cells[:, 1] == 1)  # inside one pixel: splat it there at its mean depth
+    xs, ys, zs = v  # each (3 vertices, n)
+    xmin, xmax = np.minimum(np.minimum(xs[0], xs[1]), xs[2]), np.maximum(np.maximum(xs[0], xs[1]), xs[2])
+    ymin, ymax = np.minimum(np.minimum(ys[0], ys[1]), ys[2]), np.maximum(np.maximum(ys[0], ys[1]), ys[2])
+    zmean = (zs[0] + zs[1] + zs[2]) / 3.0
+    lox, loy = np.floor(xmin), np.floor(ymin)
+    one = (np.ceil(xmax) - lox <= 1) & (np.ceil(ymax) - loy <= 1)
+    pixs, depths, tids = [], [], []
     if one.any():
-        t = scr[one]
-        px, py = lo[one, 0].astype(np.int64), lo[one, 1].astype(np.int64)
+        px, py = lox[one].astype(np.int64), loy[one].astype(np.int64)
         on = (px >= 0) & (px < w) & (py >= 0) & (py < h)
-        _merge((py * w + px)[on], t[on, :, 2].mean(axis=1), tri_of[one][on], zbuf, ibuf)
-    rest = np.nonzero(~one)[0]
-    # coarse grid sizes (fewer, larger batches): 2, 3, 4, 6, 8, 12, 17 columns / rows
-    sizes = np.array([1, 2, 3, 4, 6, 8, 12, int(_SUB_PX) + 1])
-    grid = sizes[np.searchsorted(sizes, cells[rest])]
-    key = grid[:, 0] * 64 + grid[:, 1]
-    order = np.argsort(key, kind="stable")
-    rest, key = rest[order], key[order]
-    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-    for a, b in zip(starts, np.r_[starts[1:], len(rest)]):
-        sel = rest[a:b]
-        n = (int(key[a] // 64), int(key[a] % 64))
-        step = max(1, 400000 // (n[0] * n[1]))
-        for s in range(0, len(sel), step):
-            part_sel = sel[s : s + step]
-            _raster_bucket(scr[part_sel], tri_of[part_sel], n, w, h, zbuf, ibuf)
+        pixs.append((py * w + px)[on])
+        depths.append(zmean[one][on])
+        tids.append(np.flatnonzero(one)[on])
+    r0 = np.maximum(np.ceil(ymin - 0.5 - _EPS_PX), 0)
+    r1 = np.minimum(np.floor(ymax - 0.5 + _EPS_PX), h - 1)
+    rest = np.flatnonzero(~one & (r1 >= r0))
+    o = np.argsort(ys[:, rest], axis=0, kind="stable")  # a top, b middle, c bottom vertex
+    (ax, bx, cx), (ay, by, cy), (az, bz, cz) = (np.take_along_axis(c[:, rest], o, axis=0) for c in (xs, ys, zs))
+    den = (by - cy) * (ax - cx) + (cx - bx) * (ay - cy)
+    thin = np.abs(den) < 1e-6
+    d = np.where(thin, 1.0, den)
+    # the triangle's plane: depth = z0 + gx (x - cx) + gy (y - cy)
+    gx = np.where(thin, 0.0, ((by - cy) * (az - cz) + (cy - ay) * (bz - cz)) / d)
+    gy = np.where(thin, 0.0, ((cx - bx) * (az - cz) + (ax - cx) * (bz - cz)) / d)
+    z0 = np.where(thin, zmean[rest], cz)
+    s_ac, s_ab, s_bc = _slope(ax, ay, cx, cy), _slope(ax, ay, bx, by), _slope(bx, by, cx, cy)
+    flat_bottom = by == cy  # the short edge is a-b on every row
+    first = r0[rest].astype(np.int64)
+    own, k = _expand(r1[rest].astype(np.int64) - first + 1)  # one entry per (triangle, pixel row)
+    row = first[own] + k
+    yc = row + 0.5
+    x_long = ax[own] + (yc - ay[own]) * s_ac[own]
+    upper = (yc < by[own]) | flat_bottom[own]
+    x_short = np.where(upper, ax[own] + (yc - ay[own]) * s_ab[own], bx[own] + (yc - by[own]) * s_bc[own])
+    c0 = np.maximum(np.ceil(np.minimum(x_long, x_short) - 0.5 - _EPS_PX), 0)
+    c1 = np.minimum(np.floor(np.maximum(x_long, x_short) - 0.5 + _EPS_PX), w - 1)
+    gx_row = gx[own]
+    z_row = z0[own] + gx_row * (c0 + 0.5 - cx[own]) + gy[own] * (yc - cy[own])
+    base = row * w + c0.astype(np.int64)
+    own2, k2 = _expand(np.maximum(c1 - c0 + 1, 0).astype(np.int64))  # one entry per covered pixel
+    pixs.append(base[own2] + k2)
+    depths.append(z_row[own2] + gx_row[own2] * k2)
+    tids.append(rest[own[own2]])
+    pix, depth, tid = np.concatenate(pixs), np.concatenate(depths), np.concatenate(tids)
+    np.minimum.at(zbuf, pix, depth)
+    win = depth == zbuf[pix]
+    ibuf[pix[win]] = tid[win]
     return zbuf.reshape(h, w), ibuf.reshape(h, w)
 
 
 def _image(items: Sequence[PictureItem], lib: LdrawLibrary, w: int, h: int, margin: int = 8) -> Image.Image:
-    tris, rgb, ids, fade = _world(items, lib)
-    img = Image.new("RGB", (w, h), (255, 255, 255))
-    if not len(tris):
-        return img
-    right, up, f = _view_axes()
-    pts = tris.reshape(-1, 3)
-    sx, sy, sz = pts @ right, -(pts @ up), pts @ f
+    view, shaded, ids = _world(items, lib)
+    if not len(ids):
+        return Image.new("RGB", (w, h), (255, 255, 255))
+    sx, sy = view[0], view[1]
     lo_x, hi_x, lo_y, hi_y = sx.min(), sx.max(), sy.min(), sy.max()
     scale = min((w - 2 * margin) / max(hi_x - lo_x, 1e-9), (h - 2 * margin) / max(hi_y - lo_y, 1e-9))
     ox = (w - scale * (hi_x - lo_x)) / 2 - scale * lo_x
     oy = (h - scale * (hi_y - lo_y)) / 2 - scale * lo_y
-    scr = np.stack([sx * scale + ox, sy * scale + oy, sz], axis=1).reshape(-1, 3, 3)
-    zbuf, ibuf = _rasterise(scr, w, h)
-    normal = np.cross(tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0])
-    norm = np.linalg.norm(normal, axis=1)
-    normal = normal / np.where(norm > 0, norm, 1.0)[:, None]
-    light = _LIGHT / np.linalg.norm(_LIGHT)
-    k = 0.45 + 0.55 * np.abs(normal @ light)
-    shaded = np.clip(rgb * k[:, None], 0.0, 1.0)
-    shaded[fade] = 0.35 * shaded[fade] + 0.65
-    out = np.ones((h, w, 3))
+    zbuf, ibuf = _rasterise(np.stack([sx * scale + ox, sy * scale + oy, view[2]]), w, h)
     hit = ibuf >= 0
-    out[hit] = shaded[ibuf[hit]]
+    tri = ibuf[hit]
+    part_of = np.full((h, w), -1, dtype=np.int64)
+    part_of[hit] = ids[tri]
+    faded_item = np.array([it.faded for it in items] + [False])
+    faded_px = faded_item[part_of]  # index -1: the background, not faded
+    out = np.ones((h, w, 3))
+    out[hit] = shaded[tri]
+    out[faded_px] = 0.35 * out[faded_px] + 0.65
     # outlines: a different part, or a depth jump, next to the pixel (LPub3D-like edges)
-    part_of = np.where(hit, ids[np.maximum(ibuf, 0)], -1)
     zf = np.where(hit, zbuf, 1e9)
     edge = np.zeros((h, w), dtype=bool)
     jump = 6.0 / scale  # 6 px worth of depth
@@ -252,7 +255,6 @@ def _image(items: Sequence[PictureItem], lib: LdrawLibrary, w: int, h: int, marg
         za, zb = zf[: h - dy, : w - dx], zf[dy:, dx:]
         e = (a != b) | (np.abs(za - zb) > jump * 8)
         edge[: h - dy, : w - dx] |= e
-    faded_px = np.where(hit, fade[np.maximum(ibuf, 0)], False)
     out[edge & ~faded_px] = (0.12, 0.12, 0.12)
     out[edge & faded_px] = (0.6, 0.6, 0.6)
     return Image.fromarray((out * 255).round().astype(np.uint8))
