@@ -9,25 +9,34 @@ Determinism: the PDF metadata dates are set from the ``document_date`` passed in
 WeasyPrint writes no random identifiers when ``identifier`` is fixed, and the embedded font subsets
 carry a fixed timestamp (``SOURCE_DATE_EPOCH``, below), so the same HTML gives the same bytes at any
 time.
+
+Pictures: WeasyPrint decodes every PNG it embeds and encodes it again only to take the encoded
+pixel data (the ``IDAT`` chunks) for the PDF image stream; :func:`_png_pass_through` hands it the
+``IDAT`` of the original file instead when that file is already in the form the PDF stream
+declares (8-bit RGB, not interlaced), which the instructions' real-part pictures are.
 """
 
 from __future__ import annotations
 
 import base64
 import datetime as _dt
+import io
 import mimetypes
 import os
+import struct
 import urllib.parse
 from collections.abc import Callable, Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 
 import weasyprint
+import weasyprint.images
+from PIL import PngImagePlugin
 from weasyprint.urls import URLFetcherResponse
 
 from ..settings import Settings
 
-__all__ = ["ASSET_URL_PREFIX", "RefusedURL", "SafeURLFetcher", "asset_dir", "render_pdf"]
+__all__ = ["ASSET_URL_PREFIX", "RefusedURL", "SafeURLFetcher", "asset_dir", "png_idat", "render_pdf"]
 
 #: Templates refer to packaged assets as ``pibrick-asset:NAME``.
 ASSET_URL_PREFIX = "pibrick-asset:"
@@ -50,6 +59,62 @@ def _pin_font_timestamps(settings: Settings | None = None) -> None:
 
 
 _pin_font_timestamps()
+
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def png_idat(png: bytes) -> bytes | None:
+    """The concatenated ``IDAT`` data of an 8-bit RGB, non-interlaced PNG without transparency
+    (what a PDF image stream with ``/FlateDecode``, PNG predictors, 3 colours and 8 bits per
+    component holds), or None for any other PNG or a damaged one."""
+    if not png.startswith(_PNG_SIGNATURE) or len(png) < 33 or png[12:16] != b"IHDR":
+        return None
+    depth, colour_type, _, _, interlace = png[24:29]
+    if (depth, colour_type, interlace) != (8, 2, 0):
+        return None
+    out, pos = [], 8
+    while pos + 12 <= len(png):
+        (n,) = struct.unpack(">I", png[pos : pos + 4])
+        kind = png[pos + 4 : pos + 8]
+        if pos + 12 + n > len(png) or kind == b"tRNS":
+            return None
+        if kind == b"IDAT":
+            out.append(png[pos + 8 : pos + 8 + n])
+        elif kind == b"IEND":
+            return b"".join(out) if out else None
+        pos += 12 + n
+    return None
+
+
+def _png_pass_through() -> None:
+    """Let WeasyPrint embed the ``IDAT`` of a PNG as it is (module docstring).
+
+    WeasyPrint (``weasyprint.images.RasterImage._get_png_data``, versions 62 to 70 at least) gets
+    the image opened from the file's bytes, saves it as PNG again and keeps the ``IDAT`` chunks:
+    about 10 ms per instruction picture, 0.3 s per ``instructions.pdf``. When the image it gets
+    is a PNG file read from bytes and :func:`png_idat` accepts those bytes, they already are what
+    that re-encoding would give (the same pixels, another compression); anything else goes the
+    original way. Installed once at import, for the process; a WeasyPrint without that method is
+    left alone.
+    """
+    images = weasyprint.images
+    original = getattr(images.RasterImage, "_get_png_data", None)
+    if original is None or getattr(original, "_pibrick_pass_through", False):
+        return
+
+    def get_png_data(pillow_image: object) -> bytes:
+        fp = getattr(pillow_image, "fp", None)
+        if isinstance(pillow_image, PngImagePlugin.PngImageFile) and isinstance(fp, io.BytesIO):
+            data = png_idat(fp.getvalue())
+            if data is not None:
+                return data
+        return original(pillow_image)
+
+    get_png_data._pibrick_pass_through = True  # type: ignore[attr-defined]
+    images.RasterImage._get_png_data = staticmethod(get_png_data)
+
+
+_png_pass_through()
 
 
 class RefusedURL(ValueError):

@@ -96,3 +96,68 @@ def test_the_figure_worker_count_comes_from_the_settings(monkeypatch):
         assert Settings().report_figure_workers is None
     monkeypatch.setenv("PIBRICK_REPORT_FIGURE_WORKERS", " 2 ")
     assert figure_pool._workers() == 2  # read from the environment through Settings()
+
+
+def _png(img, **kw) -> bytes:
+    buf = io.BytesIO()
+    img.save(buf, format="PNG", **kw)
+    return buf.getvalue()
+
+
+def _pdf_image_pixels(pdf: bytes):
+    import numpy as np
+
+    (page,) = pypdf.PdfReader(io.BytesIO(pdf)).pages
+    (image,) = page.images
+    return np.asarray(image.image.convert("RGB"))
+
+
+def test_pngs_are_embedded_with_their_own_pixel_data_and_the_same_pixels():
+    # pdf._png_pass_through: an 8-bit RGB PNG's IDAT goes into the PDF as it is (no re-encoding);
+    # the PDF viewer's decode of that stream must give back exactly the PNG's pixels
+    import base64
+
+    import numpy as np
+    from pibrick.server.rendering.pdf import png_idat
+    from PIL import Image
+
+    rng = np.random.default_rng(7)
+    pixels = rng.integers(0, 256, (37, 53, 3), dtype=np.uint8)  # noise: every PNG filter type used
+    pixels[:10] = 255
+    png = _png(Image.fromarray(pixels, "RGB"), compress_level=1)
+    idat = png_idat(png)
+    assert idat is not None and len(idat) > 1000
+    assert png_idat(_png(Image.fromarray(pixels, "RGB"))) != idat  # what WeasyPrint's re-encoding gives
+    uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+    pdf = render_pdf(f'<img src="{uri}">', title="t", document_date=DATE)
+    assert idat in pdf  # the stream is the file's own compressed data
+    assert np.array_equal(_pdf_image_pixels(pdf), pixels)
+
+
+def test_pngs_in_other_forms_are_still_reencoded_by_weasyprint():
+    import base64
+
+    import numpy as np
+    from pibrick.server.rendering.pdf import png_idat
+    from PIL import Image
+
+    rng = np.random.default_rng(8)
+    pixels = rng.integers(0, 256, (20, 30, 3), dtype=np.uint8)
+    rgb = Image.fromarray(pixels, "RGB")
+    palette = rgb.convert("P", palette=Image.Palette.ADAPTIVE, colors=16)
+    others = {
+        "palette": (_png(palette), np.asarray(palette.convert("RGB"))),
+        "grey": (_png(rgb.convert("L")), np.asarray(rgb.convert("L").convert("RGB"))),
+    }
+    for name, (png, expected) in others.items():
+        assert png_idat(png) is None, name
+        uri = "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+        pdf = render_pdf(f'<img src="{uri}">', title="t", document_date=DATE)
+        assert np.array_equal(_pdf_image_pixels(pdf), expected), name
+    # Pillow writes no interlaced PNG: an interlaced header, 16 bits, transparency and broken files
+    # are refused by png_idat's checks
+    png = _png(rgb)
+    assert png_idat(png[:28] + b"\x01" + png[29:]) is None  # interlace byte set (CRC not checked)
+    assert png_idat(png[:24] + b"\x10" + png[25:]) is None  # 16 bits per sample
+    assert png_idat(_png(rgb, transparency=(0, 0, 0))) is None
+    assert png_idat(b"not a png") is None and png_idat(png[:40]) is None
