@@ -200,7 +200,7 @@ def instructions_context(config: Configuration, *, pdf: bool = False, library: L
         "fmt_mm": _fmt_mm,
         "fmt_studs": _fmt_studs,
         "fmt_station": _fmt_station,
-        "swatch": _swatch,
+        "swatches": sorted({(sp.colour, _swatch(sp.colour)) for m in ins.modules for st in m.steps for sp in st.parts}),
         "trailer_lift_mm": TRAILER_FRAME_LIFT_MM,
     }
 
