@@ -14,18 +14,28 @@ Pictures: WeasyPrint decodes every PNG it embeds and encodes it again only to ta
 pixel data (the ``IDAT`` chunks) for the PDF image stream; :func:`_png_pass_through` hands it the
 ``IDAT`` of the original file instead when that file is already in the form the PDF stream
 declares (8-bit RGB, not interlaced), which the instructions' real-part pictures are.
+
+Garbage collection: a render allocates some hundred thousand objects that live until it ends
+(boxes, styles, text layouts); with the collector on, they set off its full passes, each over the
+whole heap of the process (the modules, an LDraw library's caches): about a third of the CPU time
+of an ``instructions.pdf``. :func:`render_pdf` pauses the cyclic collector while WeasyPrint runs
+(:func:`collector_paused`); the objects are freed by reference counting as usual, and the cycles
+among them by the collector's next pass after the render.
 """
 
 from __future__ import annotations
 
 import base64
+import contextlib
 import datetime as _dt
+import gc
 import io
 import mimetypes
 import os
 import struct
+import threading
 import urllib.parse
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from importlib import resources
 from pathlib import Path
 
@@ -36,7 +46,7 @@ from weasyprint.urls import URLFetcherResponse
 
 from ..settings import Settings
 
-__all__ = ["ASSET_URL_PREFIX", "RefusedURL", "SafeURLFetcher", "asset_dir", "png_idat", "render_pdf"]
+__all__ = ["ASSET_URL_PREFIX", "RefusedURL", "SafeURLFetcher", "asset_dir", "collector_paused", "png_idat", "render_pdf"]
 
 #: Templates refer to packaged assets as ``pibrick-asset:NAME``.
 ASSET_URL_PREFIX = "pibrick-asset:"
@@ -115,6 +125,29 @@ def _png_pass_through() -> None:
 
 
 _png_pass_through()
+
+
+_GC_LOCK = threading.Lock()
+_GC_STATE = {"pauses": 0, "restore": False}
+
+
+@contextlib.contextmanager
+def collector_paused() -> Iterator[None]:
+    """The cyclic garbage collector off inside the block (module docstring), thread-safe: it is
+    turned off by the first of overlapping blocks and on again when the last one ends, and only
+    if it was on (a collector someone else turned off stays off)."""
+    with _GC_LOCK:
+        if _GC_STATE["pauses"] == 0:
+            _GC_STATE["restore"] = gc.isenabled()
+            gc.disable()
+        _GC_STATE["pauses"] += 1
+    try:
+        yield
+    finally:
+        with _GC_LOCK:
+            _GC_STATE["pauses"] -= 1
+            if _GC_STATE["pauses"] == 0 and _GC_STATE["restore"]:
+                gc.enable()
 
 
 class RefusedURL(ValueError):
@@ -196,19 +229,20 @@ def render_pdf(
     else:
         stamp = _dt.datetime(document_date.year, document_date.month, document_date.day)
     iso = stamp.strftime("%Y-%m-%dT%H:%M:%SZ")
-    doc = weasyprint.HTML(string=html, base_url=ASSET_URL_PREFIX, url_fetcher=fetcher).render()
-    doc.metadata.title = title
-    doc.metadata.created = iso
-    doc.metadata.modified = iso
-    doc.metadata.generator = "pibrick"
-    # created/modified from document_date too: WeasyPrint stamps attachments with the clock otherwise
-    atts = [
-        weasyprint.Attachment(string=body, name=name, relationship=rel, created=stamp, modified=stamp)
-        for name, body, rel in attachments
-    ]
-    kwargs: dict = {"attachments": atts, "uncompressed_pdf": False}
-    if pdf_variant:
-        kwargs["pdf_variant"] = pdf_variant
-    # A fixed identifier keeps the bytes deterministic (WeasyPrint otherwise hashes in the time).
-    kwargs["pdf_identifier"] = title.encode("utf-8")[:64] or b"pibrick"
-    return doc.write_pdf(**kwargs)
+    with collector_paused():
+        doc = weasyprint.HTML(string=html, base_url=ASSET_URL_PREFIX, url_fetcher=fetcher).render()
+        doc.metadata.title = title
+        doc.metadata.created = iso
+        doc.metadata.modified = iso
+        doc.metadata.generator = "pibrick"
+        # created/modified from document_date too: WeasyPrint stamps attachments with the clock otherwise
+        atts = [
+            weasyprint.Attachment(string=body, name=name, relationship=rel, created=stamp, modified=stamp)
+            for name, body, rel in attachments
+        ]
+        kwargs: dict = {"attachments": atts, "uncompressed_pdf": False}
+        if pdf_variant:
+            kwargs["pdf_variant"] = pdf_variant
+        # A fixed identifier keeps the bytes deterministic (WeasyPrint otherwise hashes in the time).
+        kwargs["pdf_identifier"] = title.encode("utf-8")[:64] or b"pibrick"
+        return doc.write_pdf(**kwargs)

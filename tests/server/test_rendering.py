@@ -5,6 +5,7 @@ import io
 import os
 
 import pypdf
+import pytest
 from pibrick.server.rendering.pdf import SafeURLFetcher, render_pdf
 from pibrick.server.rendering.templates import c_comment, c_identifier, c_string, render
 
@@ -161,3 +162,51 @@ def test_pngs_in_other_forms_are_still_reencoded_by_weasyprint():
     assert png_idat(png[:24] + b"\x10" + png[25:]) is None  # 16 bits per sample
     assert png_idat(_png(rgb, transparency=(0, 0, 0))) is None
     assert png_idat(b"not a png") is None and png_idat(png[:40]) is None
+
+
+def test_the_collector_is_paused_during_a_render_and_restored_after():
+    import gc
+    import threading
+
+    from pibrick.server.rendering import pdf
+
+    seen = []
+
+    class Fetcher(SafeURLFetcher):
+        def fetch(self, url, headers=None):
+            seen.append(gc.isenabled())  # WeasyPrint fetches the image in the middle of its render
+            return super().fetch(url, headers)
+
+    svg = "data:image/svg+xml;utf8,%3Csvg xmlns='http://www.w3.org/2000/svg' width='10' height='10'/%3E"
+    assert gc.isenabled()
+    render_pdf(f'<img src="{svg}">', title="t", document_date=DATE, fetcher=Fetcher())
+    assert seen == [False] and gc.isenabled()
+    # overlapping pauses (two render threads): on again only when the last one ends
+    first_in, second_done = threading.Event(), threading.Event()
+
+    def first():
+        with pdf.collector_paused():
+            first_in.set()
+            second_done.wait(5)
+            seen.append(gc.isenabled())
+
+    t = threading.Thread(target=first)
+    t.start()
+    first_in.wait(5)
+    with pdf.collector_paused():
+        pass
+    seen.append(gc.isenabled())  # the first block still runs: still off
+    second_done.set()
+    t.join(5)
+    assert seen[1:] == [False, False] and gc.isenabled()
+    # a collector turned off by someone else stays off; an error inside still ends the pause
+    gc.disable()
+    try:
+        with pdf.collector_paused():
+            pass
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+    with pytest.raises(RuntimeError), pdf.collector_paused():
+        raise RuntimeError("render failed")
+    assert gc.isenabled()
