@@ -7,10 +7,13 @@ For the ``tractor-semitrailer`` preset, in this process:
    preset uses (one real-part render).
 2. Cold render (target <= 3 s), box and real pictures side by side: a configuration whose
    content is new (the name changed each run), process warm (everything imported, one render of
-   each kind done, the library index and its part meshes loaded): median of
-   ``PIBRICK_BENCH_INSTRUCTIONS_RUNS`` (default 3) renders of each. The real-part pictures of a
+   each kind done, the library index and its part meshes loaded). The real-part pictures of a
    design are cached (:mod:`pibrick.server.rendering.ldraw_pictures`), so a name change reuses
    them; the third figure empties those caches before each render (every picture drawn anew).
+   The three kinds take turns, ``PIBRICK_BENCH_INSTRUCTIONS_RUNS`` (default 5) rounds, so a busy
+   moment of the machine slows all three alike; each figure is the median wall time, with the
+   median CPU time of the process beside it (on a machine shared with other work the wall time
+   also counts the waits for a core).
 3. Cached (target <= 20 ms): :func:`pibrick.server.artefacts.registry.render_artefact` with an
    in-memory store after one render that cached it (the cache key includes the library used):
    median of 50 fetches.
@@ -50,7 +53,7 @@ def main() -> None:
     from pibrick.server.rendering.pdf import render_pdf
     from pibrick.server.rendering.templates import render
 
-    runs = int(os.environ.get("PIBRICK_BENCH_INSTRUCTIONS_RUNS", "3"))
+    runs = int(os.environ.get("PIBRICK_BENCH_INSTRUCTIONS_RUNS", "5"))
     base = preset_configuration("tractor-semitrailer")
 
     def pdf(config, lib) -> bytes:
@@ -66,44 +69,50 @@ def main() -> None:
     pdf(base, None)
     n = 0
 
-    def cold(lib_) -> float:
+    def cold(lib_, fresh: bool = False) -> tuple[float, float]:
         nonlocal n
         n += 1
         c = dataclasses.replace(base, name=f"{base.name} {n}")
-        t0 = time.perf_counter()
-        pdf(c, lib_)
-        return time.perf_counter() - t0
+        if fresh:  # every picture drawn anew (the picture caches emptied first)
+            from pibrick.server.rendering import ldraw_pictures
 
-    box = statistics.median(cold(None) for _ in range(runs))
-    real = statistics.median(cold(lib) for _ in range(runs)) if lib is not None else None
-    fresh = None
-    if lib is not None:  # every picture drawn anew (the picture caches emptied first)
-        from pibrick.server.rendering import ldraw_pictures
-
-        def uncached() -> float:
             ldraw_pictures._design_png.cache_clear()
             ldraw_pictures._parts_png.cache_clear()
-            return cold(lib)
+        t0, c0 = time.perf_counter(), time.process_time()
+        pdf(c, lib_)
+        return time.perf_counter() - t0, time.process_time() - c0
 
-        fresh = statistics.median(uncached() for _ in range(runs))
+    kinds = ["box"] + (["real", "fresh"] if lib is not None else [])
+    times: dict[str, list[tuple[float, float]]] = {k: [] for k in kinds}
+    for _ in range(runs):  # the kinds take turns (module docstring)
+        times["box"].append(cold(None))
+        if lib is not None:
+            times["real"].append(cold(lib))
+            times["fresh"].append(cold(lib, fresh=True))
+
+    def fig(kind: str) -> str:
+        wall = statistics.median(w for w, _ in times[kind])
+        cpu = statistics.median(c for _, c in times[kind])
+        return f"{wall:.2f} s (CPU {cpu:.2f} s; median of {runs})"
+
     print(f"LDraw library: {'none (set LDRAWDIR)' if lib is None else lib.root} ({0 if lib is None else lib.file_count} files)")
     print(f"first library load + first real-part render: {first_load:.2f} s" if lib is not None else "first library load: n/a")
-    print(f"cold instructions.pdf, box pictures:       {box:.2f} s (median of {runs}; target <= {TARGET_COLD_S:g} s)")
-    if real is None:
+    print(f"cold instructions.pdf, box pictures:       {fig('box')}; target <= {TARGET_COLD_S:g} s")
+    if lib is None:
         print("cold instructions.pdf, real-part pictures: n/a")
     else:
-        print(f"cold instructions.pdf, real-part pictures: {real:.2f} s (median of {runs}; target <= {TARGET_COLD_S:g} s; "
-              "new content, the designs' pictures cached)")
-        print(f"cold instructions.pdf, every real-part picture drawn anew: {fresh:.2f} s (median of {runs})")
+        print(f"cold instructions.pdf, real-part pictures: {fig('real')}; target <= {TARGET_COLD_S:g} s; "
+              "new content, the designs' pictures cached")
+        print(f"cold instructions.pdf, every real-part picture drawn anew: {fig('fresh')}")
     store = _Store()
     renderer = registry.registered_artefacts()["instructions.pdf"]
     registry.render_artefact(store, renderer, base)
-    times = []
+    fetch_ms = []
     for _ in range(50):
         t0 = time.perf_counter()
         registry.render_artefact(store, renderer, base)
-        times.append((time.perf_counter() - t0) * 1000)
-    print(f"cached instructions.pdf (in-process store): {statistics.median(times):.2f} ms median (target <= {TARGET_CACHED_MS:g} ms)")
+        fetch_ms.append((time.perf_counter() - t0) * 1000)
+    print(f"cached instructions.pdf (in-process store): {statistics.median(fetch_ms):.2f} ms median (target <= {TARGET_CACHED_MS:g} ms)")
 
 
 if __name__ == "__main__":

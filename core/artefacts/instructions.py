@@ -5,7 +5,8 @@ plain frozen data for the HTML/PDF templates: one :class:`ModuleInstructions` pe
 (the frame first, then every module in configuration order), each step with the parts it adds
 (part number, name, colour, quantity) and an isometric SVG picture; the final assembly (every
 module at its snapped station, in studs and millimetres) with an isometric and a plan picture;
-the complete bill of materials (:attr:`LegoBuild.bom`).
+the complete bill of materials (:attr:`LegoBuild.bom`). ``pictures=False`` leaves the isometric
+pictures out (empty strings) for a caller that draws its own.
 
 Pictures (:func:`isometric_svg`)
     Drawn from :mod:`pibrick.core.lego.geometry` (the primitives of the 3D scene), so no parts library
@@ -385,9 +386,9 @@ def _step_parts(design: Design, step: int | None) -> tuple[StepPart, ...]:
     return tuple(out)
 
 
-def _module_instructions(design: Design, label: str) -> ModuleInstructions:
-    prims = design_primitives(design)
-    if design.kind == "frame":
+def _module_instructions(design: Design, label: str, pictures: bool = True) -> ModuleInstructions:
+    prims = design_primitives(design) if pictures else []
+    if design.kind == "frame" and prims:
         # the frame's parts are in chassis coordinates; draw them about the frame's middle
         xs = [p.centre_mm[0] for p in prims]
         mid = -0.5 * (min(xs) + max(xs))
@@ -397,7 +398,7 @@ def _module_instructions(design: Design, label: str) -> ModuleInstructions:
     items = [(p, offset) for p in prims]
     steps = []
     for s in design.steps:
-        svg = isometric_svg(items, highlight_step=s.number, title=f"{label}, step {s.number}: {s.title}")
+        svg = isometric_svg(items, highlight_step=s.number, title=f"{label}, step {s.number}: {s.title}") if pictures else ""
         steps.append(InstructionStep(s.number, s.title, _step_parts(design, s.number), svg))
         # the step's parts as listed by the catalogue must be what the pictures show
         listed = tuple(sorted(s.parts))
@@ -485,7 +486,7 @@ def _ballast_step(mi: ModuleInstructions, ballast_g: float, station_mm: float) -
     return replace(mi, steps=mi.steps[:-1] + (step,))
 
 
-def build_instructions(config: Configuration, build: LegoBuild | None = None) -> Instructions:
+def build_instructions(config: Configuration, build: LegoBuild | None = None, *, pictures: bool = True) -> Instructions:
     """The build instructions of a configuration (module docstring).
 
     Parameters
@@ -493,6 +494,9 @@ def build_instructions(config: Configuration, build: LegoBuild | None = None) ->
     config : Configuration
     build : LegoBuild or None
         ``lego_build(config)`` when None.
+    pictures : bool
+        False: no isometric pictures (every step's ``svg`` and ``assembly_svg`` empty; the plan
+        is drawn), for a caller that draws its own (the real-part pictures of the server).
 
     Raises
     ------
@@ -502,21 +506,21 @@ def build_instructions(config: Configuration, build: LegoBuild | None = None) ->
     if not isinstance(config, Configuration):
         raise InvalidParameter("config must be a Configuration", "config")
     b = lego_build(config) if build is None else build
-    mods = [_module_instructions(frame_design(b), "Frame")]
+    mods = [_module_instructions(frame_design(b), "Frame", pictures)]
     designs = []
     for pm in b.modules:
         d = module_design(b, pm)
         if pm.kind == ModuleKind.BALLAST:
             d = ballast_design(d, config.modules[pm.index].ballast_g)
         designs.append(d)
-        mi = _module_instructions(d, d.title)
+        mi = _module_instructions(d, d.title, pictures)
         if pm.kind == ModuleKind.BALLAST:
             mi = _ballast_step(mi, config.modules[pm.index].ballast_g, pm.station_mm)
         mods.append(mi)
     trailer: tuple[Design, ...] = ()
     if config.trailer is not None:  # the LEGO semitrailer behind the fifth wheel
         trailer = trailer_designs(lego_semitrailer(config, b))
-        mods += [_module_instructions(d, d.title) for d in trailer]
+        mods += [_module_instructions(d, d.title, pictures) for d in trailer]
     stations = tuple(
         StationRow(
             pm.id,
@@ -532,14 +536,16 @@ def build_instructions(config: Configuration, build: LegoBuild | None = None) ->
         )
         for pm in b.modules
     )
-    items = [(p, (0.0, 0.0, 0.0)) for p in design_primitives(frame_design(b))]
-    for pm, d in zip(b.modules, designs):
-        off = (pm.station_mm, 0.0, 0.0)
-        items += [(p, off) for p in design_primitives(d)]
-    for d in trailer:
-        items += [(p, (d.station_mm, 0.0, 0.0)) for p in design_primitives(d)]
     name = str(config.name)
-    assembly = isometric_svg(items, title=f"{name}: final assembly, 1:{b.length_scale:g}", max_width_px=640.0)
+    assembly = ""
+    if pictures:
+        items = [(p, (0.0, 0.0, 0.0)) for p in design_primitives(frame_design(b))]
+        for pm, d in zip(b.modules, designs):
+            off = (pm.station_mm, 0.0, 0.0)
+            items += [(p, off) for p in design_primitives(d)]
+        for d in trailer:
+            items += [(p, (d.station_mm, 0.0, 0.0)) for p in design_primitives(d)]
+        assembly = isometric_svg(items, title=f"{name}: final assembly, 1:{b.length_scale:g}", max_width_px=640.0)
     plan = plan_svg(b, title=f"{name}: module stations on the frame")
     return Instructions(
         config_name=name,

@@ -125,6 +125,18 @@ def test_same_input_same_text():
     assert not re.search(r"-0\.00\b", a.assembly_svg)
 
 
+def test_without_pictures_the_steps_are_the_same_and_no_isometric_picture_is_drawn():
+    # pictures=False is for the server's real-part pictures: everything but the isometric SVGs equal
+    c = preset_configuration("tractor-semitrailer")
+    a = ins.build_instructions(c)
+    b = ins.build_instructions(c, pictures=False)
+    assert b.assembly_svg == "" and all(s.svg == "" for m in b.modules for s in m.steps)
+    assert b.plan_svg == a.plan_svg and b.stations == a.stations and b.trailer_parts == a.trailer_parts
+    strip = [[dataclasses.replace(s, svg="") for s in m.steps] for m in a.modules]
+    assert [list(m.steps) for m in b.modules] == strip
+    assert [(m.id, m.title, m.kind, m.parts) for m in b.modules] == [(m.id, m.title, m.kind, m.parts) for m in a.modules]
+
+
 def test_colour_names():
     assert ins.colour_name(72) == "Dark Bluish Grey" and ins.colour_name(999) == "LDraw colour 999"
 

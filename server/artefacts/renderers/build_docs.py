@@ -179,7 +179,7 @@ def instructions_context(config: Configuration, *, pdf: bool = False, library: L
     (:func:`real_pictures`); None: the simplified shapes of :mod:`pibrick.core.artefacts.instructions`.
     """
     build = lego_build(config)
-    ins: Instructions = build_instructions(config, build)
+    ins: Instructions = build_instructions(config, build, pictures=library is None)  # real pictures drawn here
     bom = _bom_rows(build)
     real = None if library is None else real_pictures(config, build, ins, library)
     return {
