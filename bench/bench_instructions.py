@@ -50,17 +50,11 @@ def main() -> None:
     from pibrick.server.artefacts import registry
     from pibrick.server.artefacts.renderers import build_docs as bd
     from pibrick.server.rendering import ldraw_library
-    from pibrick.server.rendering.pdf import render_pdf
-    from pibrick.server.rendering.templates import render
 
     runs = int(os.environ.get("PIBRICK_BENCH_INSTRUCTIONS_RUNS", "5"))
     base = preset_configuration("tractor-semitrailer")
 
-    def pdf(config, lib) -> bytes:
-        ctx = bd.instructions_context(config, pdf=True, library=lib)
-        html = render("instructions/instructions.html.j2", **ctx)
-        return render_pdf(html, title=config.name, document_date=bd.DOCUMENT_DATE, attachments=bd._attachments(config, ctx["ins"].build))
-
+    pdf = bd.instructions_pdf  # what the instructions.pdf artefact renders, with the library given
     t = time.perf_counter()
     lib = ldraw_library.configured_library()
     if lib is not None:

@@ -47,7 +47,7 @@ from pibrick.core.signoff import lego_build_at_one_ratio
 from pibrick.server.analysis import analyse_configuration
 from pibrick.server.rendering.ldraw_library import LdrawLibrary, configured_library
 from pibrick.server.rendering.ldraw_pictures import PictureItem, render_design_png, render_parts_png
-from pibrick.server.rendering.pdf import render_pdf
+from pibrick.server.rendering.pdf import collector_paused, render_pdf
 from pibrick.server.rendering.templates import render
 
 from . import ev3
@@ -58,6 +58,7 @@ __all__ = [
     "handbook_context",
     "handbook_pdf_filename",
     "instructions_context",
+    "instructions_pdf",
     "instructions_pdf_filename",
     "ldraw_filename",
     "real_pictures",
@@ -206,8 +207,9 @@ def instructions_context(config: Configuration, *, pdf: bool = False, library: L
 
 
 def render_instructions_html(config: Configuration) -> bytes:
-    ctx = instructions_context(config, library=configured_library())
-    return render("instructions/instructions.html.j2", **ctx).encode("utf-8")
+    with collector_paused():  # as instructions_pdf
+        ctx = instructions_context(config, library=configured_library())
+        return render("instructions/instructions.html.j2", **ctx).encode("utf-8")
 
 
 def _attachments(config: Configuration, build: LegoBuild) -> list[tuple[str, bytes, str]]:
@@ -218,16 +220,29 @@ def _attachments(config: Configuration, build: LegoBuild) -> list[tuple[str, byt
     ]
 
 
+def instructions_pdf(config: Configuration, library: LdrawLibrary | None) -> bytes:
+    """The instructions as PDF/A-3b with the LDraw model and the configuration attached, the
+    pictures drawn from ``library`` (None: the simplified shapes).
+
+    The cyclic garbage collector is paused for the whole render
+    (:func:`~pibrick.server.rendering.pdf.collector_paused`): the pictures and the document
+    allocate many objects that live until the end, and a full collection pass over the process's
+    heap (an LDraw library's caches among it) cost about 0.2 s of a warm render.
+    """
+    with collector_paused():
+        ctx = instructions_context(config, pdf=True, library=library)
+        html = render("instructions/instructions.html.j2", **ctx)
+        return render_pdf(
+            html,
+            title=f"{config.name} - LEGO build instructions",
+            document_date=DOCUMENT_DATE,
+            attachments=_attachments(config, ctx["ins"].build),
+        )
+
+
 def render_instructions_pdf(config: Configuration) -> bytes:
-    """The instructions as PDF/A-3b with the LDraw model and the configuration attached."""
-    ctx = instructions_context(config, pdf=True, library=configured_library())
-    html = render("instructions/instructions.html.j2", **ctx)
-    return render_pdf(
-        html,
-        title=f"{config.name} - LEGO build instructions",
-        document_date=DOCUMENT_DATE,
-        attachments=_attachments(config, ctx["ins"].build),
-    )
+    """The instructions as PDF/A-3b (:func:`instructions_pdf`) with the library of ``LDRAWDIR``."""
+    return instructions_pdf(config, configured_library())
 
 
 def render_ldraw(config: Configuration) -> bytes:
