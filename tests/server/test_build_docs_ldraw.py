@@ -92,3 +92,29 @@ def test_unset_ldrawdir_means_no_library(monkeypatch, value):
     from pibrick.server.settings import Settings
 
     assert Settings(ldraw_dir=value).ldraw_dir is None
+
+
+def test_pictures_drawn_by_the_picture_threads_equal_pictures_drawn_one_by_one(ldraw_library):
+    # real_pictures draws on bd.PICTURE_THREADS threads sharing the library's caches; every picture
+    # must be the one a single thread draws from empty picture caches
+    import base64
+    import re
+
+    from pibrick.core.artefacts.instructions import build_instructions
+    from pibrick.core.lego.build import lego_build
+    from pibrick.server.rendering import ldraw_pictures
+
+    c = preset_configuration("tractor-semitrailer")
+    b = lego_build(c)
+    ins = build_instructions(c, b, pictures=False)
+    ldraw_pictures._design_png.cache_clear()
+    threaded = bd.real_pictures(c, b, ins, ldraw_library)
+    assert bd.PICTURE_THREADS >= 2 and len(threaded["steps"]) == sum(len(m.steps) for m in ins.modules)
+    ldraw_pictures._design_png.cache_clear()
+    for attr in ("_pibrick_placed", "_pibrick_thumbs"):
+        getattr(ldraw_library, attr).clear()
+    for i, (m, d) in enumerate(zip(ins.modules, bd._designs(c, b))):
+        for st in m.steps:
+            one = ldraw_pictures.render_design_png(d.parts, st.number, ldraw_library)
+            shown = re.search(r'base64,([^"]+)"', str(threaded["steps"][(i, st.number)])).group(1)
+            assert base64.b64decode(shown) == one, (m.id, st.number)

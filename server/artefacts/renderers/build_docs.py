@@ -21,9 +21,11 @@ The handbook quotes the ``steeringAlgorithm`` function of the generated RobotC p
 from __future__ import annotations
 
 import base64
+import concurrent.futures as cf
 import datetime as _dt
 import math
 import re
+import threading
 from typing import Any
 
 from markupsafe import Markup
@@ -155,21 +157,42 @@ def _png_uri(png: bytes) -> Markup:
     return Markup('<img class="real" alt="" src="data:image/png;base64,') + data + Markup('">')
 
 
+#: Threads drawing an instruction document's pictures at once. The renderer's numpy work runs
+#: without the GIL for the most part: on 2 cores 2 threads drew the ``tractor-semitrailer``
+#: preset's 29 step pictures in 0.50 s instead of 0.80 s (8 % more CPU time).
+PICTURE_THREADS = 2
+_PICTURE_POOL: cf.ThreadPoolExecutor | None = None
+_PICTURE_POOL_LOCK = threading.Lock()
+
+
+def _picture_pool() -> cf.ThreadPoolExecutor:
+    global _PICTURE_POOL
+    with _PICTURE_POOL_LOCK:
+        if _PICTURE_POOL is None:
+            _PICTURE_POOL = cf.ThreadPoolExecutor(max_workers=PICTURE_THREADS, thread_name_prefix="pibrick-pictures")
+        return _PICTURE_POOL
+
+
 def real_pictures(config: Configuration, build: LegoBuild, ins: Instructions, lib: LdrawLibrary) -> dict[str, Any]:
     """The instructions' pictures drawn from the parts' real triangles
     (:mod:`pibrick.server.rendering.ldraw_pictures`): ``steps[(unit index, step number)]`` and
-    ``assembly``, as ``<img>`` PNG data URIs."""
+    ``assembly``, as ``<img>`` PNG data URIs. The pictures are drawn by :data:`PICTURE_THREADS`
+    threads (each picture's bytes do not depend on the order)."""
     designs = _designs(config, build)
-    steps: dict[tuple[int, int], Markup] = {}
-    for i, (m, d) in enumerate(zip(ins.modules, designs)):
-        for st in m.steps:
-            steps[(i, st.number)] = _png_uri(render_design_png(d.parts, st.number, lib))
     items = [PictureItem(p) for p in designs[0].parts]
     for pm, d in zip(build.modules, designs[1:]):
         items += [PictureItem(p, (pm.station_mm, 0.0, 0.0)) for p in d.parts]
     for d in designs[1 + len(build.modules) :]:
         items += [PictureItem(p, (d.station_mm, 0.0, 0.0)) for p in d.parts]
-    return {"steps": steps, "assembly": _png_uri(render_parts_png(items, lib, 720, 440))}
+    pool = _picture_pool()
+    assembly = pool.submit(render_parts_png, items, lib, 720, 440)  # the largest first
+    jobs = {
+        (i, st.number): pool.submit(render_design_png, d.parts, st.number, lib)
+        for i, (m, d) in enumerate(zip(ins.modules, designs))
+        for st in m.steps
+    }
+    steps = {key: _png_uri(job.result()) for key, job in jobs.items()}
+    return {"steps": steps, "assembly": _png_uri(assembly.result())}
 
 
 def instructions_context(config: Configuration, *, pdf: bool = False, library: LdrawLibrary | None = None) -> dict[str, Any]:
