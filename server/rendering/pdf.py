@@ -99,7 +99,7 @@ def png_idat(png: bytes) -> bytes | None:
 def _png_pass_through() -> None:
     """Let WeasyPrint embed the ``IDAT`` of a PNG as it is (module docstring).
 
-    WeasyPrint (``weasyprint.images.RasterImage._get_png_data``, versions 62 to 70 at least) gets
+    WeasyPrint (``weasyprint.images.RasterImage._get_png_data``; checked with WeasyPrint 70) gets
     the image opened from the file's bytes, saves it as PNG again and keeps the ``IDAT`` chunks:
     about 10 ms per instruction picture, 0.3 s per ``instructions.pdf``. When the image it gets
     is a PNG file read from bytes and :func:`png_idat` accepts those bytes, they already are what
