@@ -33,7 +33,7 @@ from pibrick.core.lego.build import lego_build
 from pibrick.core.lego.catalogue import part
 from pibrick.core.lego.geometry import module_design
 from pibrick.core.lego.ldraw_parts import mpd_files, placed_parts, read_part
-from pibrick.server.rendering.ldraw_pictures import _placed
+from pibrick.server.rendering.ldraw_pictures import _VIEW, _placed
 from pibrick.server.storage import open_store
 from pibrick.web.scene.meshes import LDU_M, SCENE_FROM_LDRAW, placed_part_meshes
 from pibrick.web.scene.scene import MM, parts_note
@@ -161,7 +161,8 @@ def test_the_scene_meshes_are_the_instruction_pictures_triangles(ldraw_library):
     build = lego_build(cfg)
     for pm in build.modules:
         for p in module_design(build, pm).parts:
-            tris, _ = _placed(ldraw_library, p, (0.0, 0.0, 0.0))  # the pictures' world triangles, LDU
+            view, _ = _placed(ldraw_library, p, (0.0, 0.0, 0.0))  # the pictures' triangles in view coordinates
+            tris = view.transpose(2, 1, 0) @ _VIEW  # back to the world (LDU): _VIEW is orthonormal
             want = tris @ SCENE_FROM_LDRAW.T * LDU_M
             got = np.concatenate([nm.vertices[nm.faces] for nm in placed_part_meshes(ldraw_library, p)])
             assert len(got) == len(want)

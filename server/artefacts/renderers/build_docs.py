@@ -21,9 +21,11 @@ The handbook quotes the ``steeringAlgorithm`` function of the generated RobotC p
 from __future__ import annotations
 
 import base64
+import concurrent.futures as cf
 import datetime as _dt
 import math
 import re
+import threading
 from typing import Any
 
 from markupsafe import Markup
@@ -47,7 +49,7 @@ from pibrick.core.signoff import lego_build_at_one_ratio
 from pibrick.server.analysis import analyse_configuration
 from pibrick.server.rendering.ldraw_library import LdrawLibrary, configured_library
 from pibrick.server.rendering.ldraw_pictures import PictureItem, render_design_png, render_parts_png
-from pibrick.server.rendering.pdf import render_pdf
+from pibrick.server.rendering.pdf import collector_paused, render_pdf
 from pibrick.server.rendering.templates import render
 
 from . import ev3
@@ -58,6 +60,7 @@ __all__ = [
     "handbook_context",
     "handbook_pdf_filename",
     "instructions_context",
+    "instructions_pdf",
     "instructions_pdf_filename",
     "ldraw_filename",
     "real_pictures",
@@ -154,21 +157,42 @@ def _png_uri(png: bytes) -> Markup:
     return Markup('<img class="real" alt="" src="data:image/png;base64,') + data + Markup('">')
 
 
+#: Threads drawing an instruction document's pictures at once. The renderer's numpy work runs
+#: without the GIL for the most part: on 2 cores 2 threads drew the ``tractor-semitrailer``
+#: preset's 29 step pictures in 0.50 s instead of 0.80 s (8 % more CPU time).
+PICTURE_THREADS = 2
+_PICTURE_POOL: cf.ThreadPoolExecutor | None = None
+_PICTURE_POOL_LOCK = threading.Lock()
+
+
+def _picture_pool() -> cf.ThreadPoolExecutor:
+    global _PICTURE_POOL
+    with _PICTURE_POOL_LOCK:
+        if _PICTURE_POOL is None:
+            _PICTURE_POOL = cf.ThreadPoolExecutor(max_workers=PICTURE_THREADS, thread_name_prefix="pibrick-pictures")
+        return _PICTURE_POOL
+
+
 def real_pictures(config: Configuration, build: LegoBuild, ins: Instructions, lib: LdrawLibrary) -> dict[str, Any]:
     """The instructions' pictures drawn from the parts' real triangles
     (:mod:`pibrick.server.rendering.ldraw_pictures`): ``steps[(unit index, step number)]`` and
-    ``assembly``, as ``<img>`` PNG data URIs."""
+    ``assembly``, as ``<img>`` PNG data URIs. The pictures are drawn by :data:`PICTURE_THREADS`
+    threads (each picture's bytes do not depend on the order)."""
     designs = _designs(config, build)
-    steps: dict[tuple[int, int], Markup] = {}
-    for i, (m, d) in enumerate(zip(ins.modules, designs)):
-        for st in m.steps:
-            steps[(i, st.number)] = _png_uri(render_design_png(d.parts, st.number, lib))
     items = [PictureItem(p) for p in designs[0].parts]
     for pm, d in zip(build.modules, designs[1:]):
         items += [PictureItem(p, (pm.station_mm, 0.0, 0.0)) for p in d.parts]
     for d in designs[1 + len(build.modules) :]:
         items += [PictureItem(p, (d.station_mm, 0.0, 0.0)) for p in d.parts]
-    return {"steps": steps, "assembly": _png_uri(render_parts_png(items, lib, 720, 440))}
+    pool = _picture_pool()
+    assembly = pool.submit(render_parts_png, items, lib, 720, 440)  # the largest first
+    jobs = {
+        (i, st.number): pool.submit(render_design_png, d.parts, st.number, lib)
+        for i, (m, d) in enumerate(zip(ins.modules, designs))
+        for st in m.steps
+    }
+    steps = {key: _png_uri(job.result()) for key, job in jobs.items()}
+    return {"steps": steps, "assembly": _png_uri(assembly.result())}
 
 
 def instructions_context(config: Configuration, *, pdf: bool = False, library: LdrawLibrary | None = None) -> dict[str, Any]:
@@ -179,7 +203,7 @@ def instructions_context(config: Configuration, *, pdf: bool = False, library: L
     (:func:`real_pictures`); None: the simplified shapes of :mod:`pibrick.core.artefacts.instructions`.
     """
     build = lego_build(config)
-    ins: Instructions = build_instructions(config, build)
+    ins: Instructions = build_instructions(config, build, pictures=library is None)  # real pictures drawn here
     bom = _bom_rows(build)
     real = None if library is None else real_pictures(config, build, ins, library)
     return {
@@ -200,14 +224,15 @@ def instructions_context(config: Configuration, *, pdf: bool = False, library: L
         "fmt_mm": _fmt_mm,
         "fmt_studs": _fmt_studs,
         "fmt_station": _fmt_station,
-        "swatch": _swatch,
+        "swatches": sorted({(sp.colour, _swatch(sp.colour)) for m in ins.modules for st in m.steps for sp in st.parts}),
         "trailer_lift_mm": TRAILER_FRAME_LIFT_MM,
     }
 
 
 def render_instructions_html(config: Configuration) -> bytes:
-    ctx = instructions_context(config, library=configured_library())
-    return render("instructions/instructions.html.j2", **ctx).encode("utf-8")
+    with collector_paused():  # as instructions_pdf
+        ctx = instructions_context(config, library=configured_library())
+        return render("instructions/instructions.html.j2", **ctx).encode("utf-8")
 
 
 def _attachments(config: Configuration, build: LegoBuild) -> list[tuple[str, bytes, str]]:
@@ -218,16 +243,29 @@ def _attachments(config: Configuration, build: LegoBuild) -> list[tuple[str, byt
     ]
 
 
+def instructions_pdf(config: Configuration, library: LdrawLibrary | None) -> bytes:
+    """The instructions as PDF/A-3b with the LDraw model and the configuration attached, the
+    pictures drawn from ``library`` (None: the simplified shapes).
+
+    The cyclic garbage collector is paused for the whole render
+    (:func:`~pibrick.server.rendering.pdf.collector_paused`): the pictures and the document
+    allocate many objects that live until the end, and a full collection pass over the process's
+    heap (an LDraw library's caches among it) cost about 0.2 s of a warm render.
+    """
+    with collector_paused():
+        ctx = instructions_context(config, pdf=True, library=library)
+        html = render("instructions/instructions.html.j2", **ctx)
+        return render_pdf(
+            html,
+            title=f"{config.name} - LEGO build instructions",
+            document_date=DOCUMENT_DATE,
+            attachments=_attachments(config, ctx["ins"].build),
+        )
+
+
 def render_instructions_pdf(config: Configuration) -> bytes:
-    """The instructions as PDF/A-3b with the LDraw model and the configuration attached."""
-    ctx = instructions_context(config, pdf=True, library=configured_library())
-    html = render("instructions/instructions.html.j2", **ctx)
-    return render_pdf(
-        html,
-        title=f"{config.name} - LEGO build instructions",
-        document_date=DOCUMENT_DATE,
-        attachments=_attachments(config, ctx["ins"].build),
-    )
+    """The instructions as PDF/A-3b (:func:`instructions_pdf`) with the library of ``LDRAWDIR``."""
+    return instructions_pdf(config, configured_library())
 
 
 def render_ldraw(config: Configuration) -> bytes:
