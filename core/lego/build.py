@@ -39,10 +39,11 @@ Frame
     ``modules.json``: axle carriers from below, deck modules from above) and the end holes; a
     9-hole beam across under each end of the rails is pinned into their end holes (two pins).
 Drive motor
-    A drive axle's EV3 large motor lies across the chassis on its side on top of the rails, a long
-    pin into each rail beside it, at the place nearest its axle where no EV3 brick, battery box or
-    fifth wheel stands (:func:`drive_motor_place_mm`); it drives the axle through a shaft along
-    the chassis (its gears are not in the BOM). Where those modules cover the rails from around
+    A drive axle's EV3 large motor, and a tandem's one motor for both its axles, lies across the
+    chassis on its side on top of the rails, a long pin into each rail beside it, its middle on a
+    rail hole at the place nearest its axle (a tandem's: its pair centre) where no EV3 brick,
+    battery box or fifth wheel stands (:func:`drive_motor_place_mm`); it drives the axle(s)
+    through a shaft along the chassis (shaft and gears are not in the BOM). Where those modules cover the rails from around
     the axle to the frame's rear end (a tractor's EV3 brick and fifth wheel over its drive axle,
     the ``tractor-semitrailer`` preset), the rails are lengthened at the rear by the fewest holes
     that give the motor a place behind the rearmost of them (:func:`_motor_extension_holes`): the
@@ -50,8 +51,8 @@ Drive motor
     full-size; it ends at 252 mm for a chassis ending at 200 mm), and its extra beams and pins count
     in the mass properties.
 Mass properties
-    Each module is a solid box (its ``box_mm``) at its LEGO station (a drive axle's motor
-    included, wherever it sits), each frame beam a box along its rail, pins point masses,
+    Each module is a solid box (its ``box_mm``) at its LEGO station (a drive axle's or a
+    tandem's motor included, wherever it sits), each frame beam a box along its rail, pins point masses,
     multiplexers point masses at the EV3 brick:
     :func:`~pibrick.core.estimation.mass.mass_properties` (docs/physics.md section 11). Part masses are
     estimates (``parts.json``).
@@ -673,6 +674,8 @@ _MOTOR_HALF_MM = 36.0
 #: its rail holes but moves nothing else, so a tray may stand over a motor (a known gap of the
 #: LDraw model of optimised configurations).
 _DECK_ABOVE = frozenset({ModuleKind.EV3_BRICK, ModuleKind.BATTERY, ModuleKind.FIFTH_WHEEL})
+#: Modules with a motor group on the rails: a drive axle's motor and a tandem's (one for both axles).
+_MOTOR_MODULES = frozenset({ModuleKind.DRIVE_AXLE, ModuleKind.TANDEM_DRIVE})
 
 
 def drive_motor_offset_mm(
@@ -686,23 +689,26 @@ def drive_motor_offset_mm(
 def drive_motor_place_mm(
     placed: tuple[PlacedModule, ...], pm: PlacedModule, rail_holes: tuple[int, int] | None = None
 ) -> float | None:
-    """Where a drive axle's motor group (``group`` ``"motor"`` placements) sits along the chassis
-    relative to the axle, mm: the offset nearest the axle on the 8 mm grid (ties: rearward) whose
-    group (:data:`_MOTOR_HALF_MM` each side) clears every module of :data:`_DECK_ABOVE` (EV3 brick,
-    battery box, fifth wheel: their footprints; the motor, 40 mm tall, fits under a
+    """Where a drive axle's or a tandem's motor group (``group`` ``"motor"`` placements) sits along
+    the chassis relative to the module's station (a drive axle's axle, a tandem's pair centre), mm:
+    the motor's middle on a rail hole (8 mm grid), the one nearest that station (ties: rearward),
+    whose group (:data:`_MOTOR_HALF_MM` each side) clears every module of :data:`_DECK_ABOVE` (EV3
+    brick, battery box, fifth wheel: their footprints; the motor, 40 mm tall, fits under a
     semitrailer's frame, :data:`~pibrick.core.lego.semitrailer.TRAILER_FRAME_LIFT_MM`), and whose
     long pins do not meet another module's pin in a rail hole (the axle carriers pin up into the
     rails from below; ballast trays apart, see :data:`_DECK_ABOVE`), nor the end holes (the end
     beams' pins), nor leave the rails
     (``rail_holes``: the first and the last hole, station / 8 mm; the search runs over the whole
-    rail. None: the rails are not checked and the search stays within 160 mm of the axle). None
-    when no offset clears them (:func:`lego_build` lengthens the frame so that one does,
-    :func:`_motor_extension_holes`). Other modules: 0."""
-    if pm.kind != ModuleKind.DRIVE_AXLE:
+    rail. None: the rails are not checked and the search stays within 160 mm of the station). None
+    when no place clears them (:func:`lego_build` lengthens the frame so that one does,
+    :func:`_motor_extension_holes`). Other modules: 0. A tandem's pair centre lies half a hole off
+    the grid when its axles are an odd number of holes apart: its motor's offset is then 4 mm off
+    a multiple of 8 mm."""
+    if pm.kind not in _MOTOR_MODULES:
         return 0.0
     blocked = [p.extent_mm for p in placed if p.kind in _DECK_ABOVE and p.index != pm.index]
     pin_holes = [round(pl.x_mm / STUD_MM) for pl in pm.spec.placements if pl.rail and pl.group == "motor"]
-    hole_axle = round(pm.station_mm / STUD_MM)
+    hole_near = round(pm.station_mm / STUD_MM)
     # rail holes other pins go into: every module's own pins (the motor's apart), but a ballast
     # tray's: the optimiser's fast model of the trays moves no motor (a tray may stand over one)
     taken = set()
@@ -714,19 +720,19 @@ def drive_motor_place_mm(
                 base = p.station_mm if pl.axle is None else p.axle_stations_mm[pl.axle]
                 taken.add(round((base + pl.x_mm) / STUD_MM))
     if rail_holes is None:
-        ks = range(-20, 21)
+        cs = range(hole_near - 20, hole_near + 21)
     else:
-        ks = range(rail_holes[0] - hole_axle - min(pin_holes), rail_holes[1] - hole_axle - max(pin_holes) + 1)
-    for k in sorted(ks, key=lambda k: (abs(k), -k)):
-        holes = [hole_axle + k + h for h in pin_holes]
+        cs = range(rail_holes[0] - min(pin_holes), rail_holes[1] - max(pin_holes) + 1)
+    for c in sorted(cs, key=lambda c: (abs(c * STUD_MM - pm.station_mm), -c)):
+        holes = [c + h for h in pin_holes]
         if any(j in taken for j in holes):
             continue
         if rail_holes is not None and any(not rail_holes[0] < j < rail_holes[1] for j in holes):
             continue
-        lo = pm.station_mm + k * STUD_MM - _MOTOR_HALF_MM
-        hi = pm.station_mm + k * STUD_MM + _MOTOR_HALF_MM
+        lo = c * STUD_MM - _MOTOR_HALF_MM
+        hi = c * STUD_MM + _MOTOR_HALF_MM
         if all(hi <= a or lo >= b for a, b in blocked):
-            return k * STUD_MM
+            return c * STUD_MM - pm.station_mm
     return None
 
 
@@ -737,7 +743,7 @@ def _motor_extension_holes(placed: tuple[PlacedModule, ...], rail_holes: tuple[i
     and around a drive axle up to the frame's rear end (a tractor's EV3 brick and fifth wheel), the
     motor then sits on the rails' lengthened rear end, behind the rearmost deck module, and drives
     its axle through a shaft along the chassis (not in the BOM, like its gears)."""
-    drives = [p for p in placed if p.kind == ModuleKind.DRIVE_AXLE]
+    drives = [p for p in placed if p.kind in _MOTOR_MODULES]
     first, last = rail_holes
     # the motor's group just behind the rearmost deck module, its pins clear of the end hole: enough
     ends = [p.extent_mm[1] for p in placed if p.kind in _DECK_ABOVE]

@@ -164,7 +164,7 @@ class PartPlacement:
     the module origin. ``orient`` names an entry of :func:`orientation`. ``colour`` None: the
     part's default colour. ``rail`` True: a pin that goes into a frame rail's hole (the frame
     leaves that hole free of its own pins). ``group`` names parts placed together at a place
-    chosen per build (``"motor"``: a drive axle's motor, moved along the rails to where nothing
+    chosen per build (``"motor"``: a drive axle's or a tandem's motor, moved along the rails to where nothing
     else sits above them, :func:`~pibrick.core.lego.build.drive_motor_offset_mm`).
     """
 

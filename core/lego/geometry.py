@@ -239,7 +239,7 @@ def module_parts(
         the chassis, mm. None: ``-/+ nominal_spread_mm / 2``. Placements tagged ``axle`` 0/1 are
         shifted by them.
     group_offsets_mm : dict or None
-        Shift along the chassis, mm, of the placements of each ``group`` (a drive axle's motor:
+        Shift along the chassis, mm, of the placements of each ``group`` (a drive axle's or a tandem's motor:
         :func:`~pibrick.core.lego.build.drive_motor_offset_mm`); None or a missing group: 0.
 
     Raises

@@ -15,8 +15,8 @@ without a library file from the MPD itself; the checks are in ``model_checks.py`
 
 All five presets, a configuration with a pusher axle and a tandem, and hypothesis-generated
 variants of module kinds and stations (the ones the layout check accepts), tractors with a fifth
-wheel and a semitrailer among them. Every drive motor finds a place on the rails, on their
-lengthened rear end where the deck modules cover them (build.drive_motor_place_mm).
+wheel and a semitrailer among them. Every drive axle's and tandem's motor finds a place on the
+rails, on their lengthened rear end where the deck modules cover them (build.drive_motor_place_mm).
 """
 
 from __future__ import annotations
@@ -78,17 +78,29 @@ def test_tractor_semitrailer_motor_behind_the_fifth_wheel_on_the_lengthened_rail
     assert b.frame.target_rear_mm == 200.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a tandem's motor lies lengthwise between the rails on both carriers, 39 mm above the rails' top, and "
-    "stays there under a deck module: on 8x4-tandem-steer it cuts 31 mm into the EV3 brick (measured with the "
-    "real library; build.drive_motor_place_mm moves only a drive_axle's motor)",
-)
 def test_tandem_motor_clear_of_the_ev3_brick(ldraw_library):
+    # the EV3 brick covers 112..224 mm and the tandem's pair centre is 228 mm (axles 200 and 256):
+    # the motor group (36 mm each side of the motor's middle) goes to the first hole whose group
+    # clears the brick, 264 mm (36 mm behind the pair centre), its long pins in holes 232 and 296 mm
+    b = lego_build(preset_configuration("8x4-tandem-steer"))
+    tandem = next(pm for pm in b.modules if pm.kind == ModuleKind.TANDEM_DRIVE)
+    holes = (round((b.frame.front_mm + 4) / 8), round((b.frame.rear_mm - 4) / 8))
+    assert drive_motor_place_mm(b.modules, tandem, holes) == 36.0
     parts = mc.placed_model(ldraw.mpd(preset_configuration("8x4-tandem-steer")), ldraw_library)
     motors = [p for p in parts if p.number == "95658"]
     bricks = [p for p in parts if p.number == "95646c01"]
     assert max(mc._depth(m, b) for m in motors for b in bricks) <= 0.5
+    # nor does it cut a differential (62821) any more: it lies on the rails' top, 12 mm above their tops
+    diffs = [p for p in parts if p.number == "62821"]
+    assert max(mc._depth(m, d) for m in motors for d in diffs) <= 0.5
+
+
+@pytest.mark.parametrize("pid", ["6x4", "8x4-tandem-steer"])
+def test_tandem_parts_touch_with_their_real_triangles(ldraw_library, pid):
+    parts = mc.placed_model(ldraw.mpd(preset_configuration(pid)), ldraw_library)
+    comps = mc.contact_components(parts, triangles=True)
+    loose = [[(p.number, tuple(((p.lo + p.hi) / 2).round(1))) for p in c] for c in sorted(comps, key=len)[:-1]]
+    assert len(comps) == 1, f"{len(comps)} pieces; apart from the largest: {loose}"
 
 
 def _pusher_and_tandem():

@@ -124,8 +124,12 @@ def test_spread_checks_are_the_95th_percentile_and_name_the_dominant_input():
         assert sp.dominant in {i.name for i in s.inputs} and 0 < sp.dominant_share <= 1
     # the model speed's spread is the LEGO tyre's (u_s ~ sqrt(c1), 9.3): the correlation ratio names it
     assert spreads[3].dominant == "LEGO tyre coefficient" and spreads[3].dominant_share > 0.5
-    # and the EV3 brick, the heaviest estimated part, leads the Pi groups of the 6x4
-    assert spreads[0].dominant == "mass of part 95646c01"
+    # and an estimated device mass leads the Pi groups of the 6x4: the EV3 brick (225 g) or the
+    # tandem's motor (70 g), whose shares the 8-strata estimate puts within its noise of each other
+    # (measured 0.354 and 0.380 with the seeded samples over the build's 27 inputs; with 28 inputs,
+    # before the tandem lost its 12-stud shaft 3708, the same samples gave 0.395 and 0.277)
+    assert spreads[0].dominant in {"mass of part 95646c01", "mass of part 95658"}
+    assert spreads[0].dominant_share > 0.3
 
 
 def test_a_wider_tyre_range_widens_the_spread(monkeypatch):
