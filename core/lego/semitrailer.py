@@ -16,9 +16,12 @@ kingpin is ``1000 e_j / k_l`` mm snapped to the 8 mm grid
 one axle footprint (48 mm) apart. The frame is two side rails (centre lines 24 mm either side, as
 the tractor's) of two stacked, staggered layers of straight beams from 3 studs ahead of the kingpin
 to 3 studs behind the last axle, friction pins at every second hole, a 9-hole cross beam with a pin
-into each rail at each end, and a kingpin plate (5 x 7 open frame with four pins) carrying the
-kingpin (an axle pin) on the centre line; each axle hangs from the rails on two upright 7-hole
-beams. Mass,
+into each rail at each end, and a kingpin plate (5 x 7 open frame with four pins up into the
+rails) carrying the kingpin (an axle pin) on the centre line: the plate has no hole at its centre,
+so a 5 x 3 H-shaped beam hangs in its opening (the H's side bars upright either side of the centre
+line, each held by a long pin from one of the plate's side holes; its cross bar under the
+plate, its middle hole vertical at the kingpin) and the kingpin's pin end goes up into that hole;
+each axle hangs from the rails on two upright 7-hole beams. Mass,
 CoG and yaw inertia follow from :func:`~pibrick.core.estimation.mass.mass_properties`
 (docs/physics.md section 11) with part masses from ``parts.json`` (estimates). The full-size
 trailer's length is not part of the configuration, so the LEGO frame ends just behind the last
@@ -85,9 +88,9 @@ __all__ = [
 
 #: Height of the LEGO trailer's rails above the tractor's, mm (7 studs, measured where each rail's
 #: two stacked beam layers meet): room under the trailer's rails for a drive axle's motor on its
-#: side (40 mm) on the tractor's rails; the kingpin plate (8 mm) under the trailer's rails and the
-#: kingpin (an axle pin, 16 mm) under it reach down to the fifth wheel's 7-hole beams, 24 mm above
-#: the tractor's rails' middle; the axle carriers (their top 8 mm below the tractor-height rails'
+#: side (40 mm) on the tractor's rails; the kingpin plate (8 mm) under the trailer's rails, the
+#: kingpin holder's cross bar (8 mm) under it and the kingpin's axle end (8 mm) under that reach
+#: down to the fifth wheel's 7-hole beams, 24 mm above the tractor's rails' middle; the axle carriers (their top 8 mm below the tractor-height rails'
 #: middle) hang from the rails' underside on upright 7-hole beams (55.2 mm long, 56 mm of room).
 TRAILER_FRAME_LIFT_MM = 56.0
 #: Frame overhang of the LEGO trailer ahead of the kingpin and behind its last axle, studs.
@@ -97,7 +100,9 @@ _HANGER = "32524"  # upright 7-hole beam from an axle carrier to a rail
 _PIN = "2780"  # friction pin
 _END_BEAM = "40490"  # 9-hole cross beam at each end of the frame
 _KINGPIN_PLATE = "64179"  # 5 x 7 open frame under the rails at the kingpin
-_KINGPIN = "43093"  # axle pin pointing down into the fifth wheel
+_KINGPIN = "43093"  # axle pin, its friction pin end up in the kingpin holder, its axle end down
+_KINGPIN_HOLDER = "14720"  # 5 x 3 H-shaped beam hung in the kingpin plate's opening
+_HOLDER_PIN = "6558"  # long pin from a plate side hole into the holder's side bar (two)
 _PLATE_PIN_HOLES = (-2, 2)  # kingpin plate pins: rail holes (studs from the kingpin) they go up into
 
 
@@ -336,13 +341,19 @@ def _add_frame_pins_and_end_beams(
 
 
 def _add_kingpin_plate(parts: _TrailerParts) -> None:
-    """The kingpin plate under the rails at the kingpin, four pins and the kingpin."""
+    """The kingpin plate under the rails at the kingpin, four pins, the kingpin holder (an H-shaped
+    beam on two long pins) and the kingpin: one mass element at the kingpin."""
     stud_m = STUD_MM / 1000.0
-    plate_g = part(_KINGPIN_PLATE).mass_g + part(_KINGPIN).mass_g + 4 * part(_PIN).mass_g
+    plate_g = (
+        part(_KINGPIN_PLATE).mass_g + part(_KINGPIN).mass_g + 4 * part(_PIN).mass_g
+        + part(_KINGPIN_HOLDER).mass_g + 2 * part(_HOLDER_PIN).mass_g
+    )
     parts.elements.append(MassElement("trailer.kingpin", plate_g / 1000.0, 0.0, 7 * stud_m, 5 * stud_m, stud_m))
     parts.add(_KINGPIN_PLATE)
     parts.add(_KINGPIN)
     parts.add(_PIN, 4)
+    parts.add(_KINGPIN_HOLDER)
+    parts.add(_HOLDER_PIN, 2)
 
 
 def _add_axles(parts: _TrailerParts, axle_spec: ModuleSpec, snapped: tuple[float, ...]) -> None:
@@ -382,7 +393,7 @@ def trailer_designs(lt: LegoSemitrailer) -> tuple[Design, ...]:
     """The LEGO semitrailer as buildable units for the instructions.
 
     One :class:`~pibrick.core.lego.geometry.Design` for the trailer frame (steps: inner beam layers,
-    outer layers with their pins, end beams, kingpin plate with the kingpin) with its parts in
+    outer layers with their pins, end beams, kingpin plate with the kingpin holder and the kingpin) with its parts in
     catalogue coordinates about the kingpin (``station_mm`` = the kingpin's LEGO station), and one
     per trailer axle: the rigid axle module's own steps plus a step for its two hanger beams, at
     ``station_mm`` = kingpin + ``e_j``. Positions are approximate placements, like the catalogue's.
@@ -416,7 +427,18 @@ def trailer_designs(lt: LegoSemitrailer) -> tuple[Design, ...]:
         for z in (-FRAME_RAIL_OFFSET_MM, FRAME_RAIL_OFFSET_MM):
             add(_PIN, x, y_rail + STUD_MM, z, "up", 3, parts)
     add(_KINGPIN_PLATE, 0.0, y_rail + 1.5 * STUD_MM, 0.0, "identity", 4, parts)
-    add(_KINGPIN, 0.0, y_rail + 3 * STUD_MM, 0.0, "up", 4, parts)  # under the plate, down onto the socket
+    # the plate's face holes are at +/-2 studs along the chassis only; its long sides have side
+    # holes along the chassis at the centre line and 2 studs either side of it. The H-shaped beam
+    # stands in the opening ("up": its cross bar's holes vertical, its side bars upright 2 studs
+    # either side of the centre line, their holes along the chassis): its cross bar under the
+    # plate (its middle hole from 2 to 3 studs below the rails' middle), its side bars' top holes
+    # level with the plate's side holes, a long pin from each of two opposite side holes through
+    # the 1-stud gap into a side bar; its bottom 0.4 mm above the fifth wheel's beams
+    add(_KINGPIN_HOLDER, 0.0, y_rail + 2.5 * STUD_MM, 0.0, "up", 4, parts)
+    for sign in (-1.0, 1.0):
+        add(_HOLDER_PIN, sign * STUD_MM, y_rail + 1.5 * STUD_MM, sign * 2 * STUD_MM, "identity", 4, parts)
+    # the kingpin's friction pin end up in the holder's middle hole, its axle end down onto the socket
+    add(_KINGPIN, 0.0, y_rail + 3 * STUD_MM, 0.0, "roll90", 4, parts)
     for j in _PLATE_PIN_HOLES:
         for z in (-FRAME_RAIL_OFFSET_MM, FRAME_RAIL_OFFSET_MM):
             add(_PIN, j * STUD_MM, y_rail + STUD_MM, z, "up", 4, parts)
@@ -424,8 +446,8 @@ def trailer_designs(lt: LegoSemitrailer) -> tuple[Design, ...]:
         "Inner beam layer of both trailer rails",
         "Outer beam layer of both trailer rails, joints staggered, pinned to the inner layer at every second hole",
         "End beams (9 holes) across under the front and the rear ends of the trailer rails, a pin up into each rail",
-        "Kingpin plate (5 x 7 open frame) under the rails at the kingpin, pinned into them, with the kingpin (axle pin) "
-        "through its opening, down onto the fifth wheel's socket",
+        "Kingpin plate (5 x 7 open frame) under the rails, pinned into them; an H-shaped beam in its opening on two long "
+        "pins; the kingpin (axle pin) up into the H's middle hole, down onto the socket",
     )
 
     def steps_of(items: list[PlacedPart], names: tuple[str, ...], first: int = 1) -> tuple[BuildStep, ...]:

@@ -169,6 +169,27 @@ def test_open_frames_lie_in_xz_with_vertical_holes(ldraw_library, number):
     assert cat.part(number).ldraw_axes["holes"] == "y"
 
 
+def test_kingpin_plate_and_its_h_shaped_holder_have_the_holes_the_trailer_uses(ldraw_library):
+    # 64179 (the semitrailer's kingpin plate, 5 holes along x, 7 along z): vertical (y) holes only at
+    # x = -/+40 LDU (2 studs either side of its centre), none at its centre line x = 0; side holes
+    # along x in its long sides at z = 0 and -/+40 LDU (where the holder's long pins go)
+    plate = ldraw_library.mesh("64179.dat").connections
+    vertical = {(c.position[0] + 0.0, c.position[2] + 0.0) for c in plate if _parallel(c.axis, "y")}
+    assert {abs(x) for x, _ in vertical} == {40.0}
+    side = {(c.position[0] + 0.0, c.position[2] + 0.0) for c in plate if _parallel(c.axis, "x")}
+    assert side == {(x, z) for x in (-50.0, 50.0) for z in (-40.0, 0.0, 40.0)}
+    # 14720: two 3-hole side bars at z = -/+40 LDU with holes along y, and the cross bar's three
+    # holes (z = 0, -/+20) along x: placed "up", the cross bar's middle hole is vertical (the kingpin)
+    h = ldraw_library.mesh("14720.dat").connections
+    assert {(c.position[0] + 0.0, c.position[2] + 0.0) for c in h if _parallel(c.axis, "y")} == {
+        (x, z) for x in (-20.0, 0.0, 20.0) for z in (-40.0, 40.0)
+    }
+    assert {(c.position[0] + 0.0, c.position[2] + 0.0) for c in h if _parallel(c.axis, "x")} == {
+        (0.0, z) for z in (-20.0, 0.0, 20.0)
+    }
+    assert cat.part("14720").ldraw_axes["middle_holes"] == "x" and cat.part("14720").ldraw_axes["side_holes"] == "y"
+
+
 # (32062, the notched axle 2, is drawn from axle-end and axle-hole primitives, not axle.dat)
 @pytest.mark.parametrize("number", ["3705", "3706", "3708", "4519", "23948", "3737", "60485", "44294", "3707", "32073"])
 def test_axles_run_along_x_over_their_whole_length(ldraw_library, number):

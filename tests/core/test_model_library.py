@@ -7,10 +7,11 @@ without a library file from the MPD itself; the checks are in ``model_checks.py`
 * every tyre and rim turns about the lateral axis on a coaxial Technic axle through it;
 * the straight beams along the chassis make two rails, one each side, spanning the wheelbase;
 * the parts' contact graph (boxes of their real triangles within 2 LDU = 0.8 mm; cables left
-  out) is one piece; for two presets also with the real triangles (two triangles within 2 LDU
-  or crossing), which finds the semitrailer held only where its rails rest on the drive motor
-  (a strict xfail);
-* no EV3 brick or motor overlaps a beam;
+  out) is one piece; for four presets, and a tractor whose fifth wheel stands clear of its motor
+  (the semitrailer held by its kingpin alone), also with the real triangles (two triangles within
+  2 LDU or crossing);
+* no EV3 brick or motor overlaps a beam; a tandem's motor clears the EV3 brick and the
+  differentials;
 * every part's library title is its catalogue name.
 
 All five presets, a configuration with a pusher axle and a tandem, and hypothesis-generated
@@ -217,14 +218,10 @@ def test_preset_parts_touch_with_their_real_triangles(ldraw_library, pid):
     assert len(comps) == 1, f"{len(comps)} pieces; apart from the largest: {loose}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the semitrailer touches the tractor only where its rails rest on a drive motor: its kingpin (43093) "
-    "stands in the open centre of the trailer's kingpin plate (64179) and meets no trailer part (measured: on the "
-    "tractor-semitrailer preset without its motor the model is two pieces, 127 and 140 parts)",
-)
 def test_semitrailer_held_by_its_kingpin_with_the_real_triangles(ldraw_library):
-    # a 6x2 tractor with the fifth wheel behind its motor (not under the trailer): two pieces today
+    # a 6x2 tractor with the fifth wheel behind its motor (not under the trailer): the trailer holds
+    # on by its kingpin alone (the kingpin plate, the H-shaped beam in its opening on two long pins,
+    # the kingpin's pin end in the H's middle hole, its axle end on the fifth wheel's socket axle)
     c = preset_configuration("6x2-tag")
     truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + 1.0)
     config = dataclasses.replace(c, truck=truck, modules=c.modules + (Module("fifth", ModuleKind.FIFTH_WHEEL, 5.2),),

@@ -51,9 +51,16 @@ def test_trailer_wheels_stand_on_the_tractor_wheels_ground_and_the_frame_is_lift
     assert trailer_ground == pytest.approx(tractor_ground)
     frame = [p for n, p in prims if n.startswith("/trailer/frame/")]
     # the rails' two stacked layers 4 mm either side of the lift, the end beams under them (z up)
-    beams = [p for p in frame if p.part != "40490"]
+    holder = ("14720", "6558")  # the kingpin holder and its two long pins, drawn with the frame
+    beams = [p for p in frame if p.part not in ("40490", *holder)]
     assert {p.centre_mm[2] for p in beams} == {TRAILER_FRAME_LIFT_MM - 4.0, TRAILER_FRAME_LIFT_MM + 4.0}
     assert {p.centre_mm[2] for p in frame if p.part == "40490"} == {TRAILER_FRAME_LIFT_MM - 12.0}
+    # the H-shaped kingpin holder (23.2 mm tall) hangs 2.5 studs below the rails' middle, its two long
+    # pins level with the kingpin plate (1.5 studs below), all at the kingpin (144 mm) within 8 mm
+    got = sorted((p.part, p.centre_mm[2]) for p in frame if p.part in holder)
+    assert got == [("14720", TRAILER_FRAME_LIFT_MM - 20.0), ("6558", TRAILER_FRAME_LIFT_MM - 12.0),
+                   ("6558", TRAILER_FRAME_LIFT_MM - 12.0)]
+    assert all(abs(p.centre_mm[0] - 144.0) <= 8.0 for p in frame if p.part in holder)
     # the frame spans from 3 studs ahead of the kingpin to 3 studs behind the last axle (+ half a
     # stud, less the 0.4 mm the LDraw beams end short of it: 40490 is z -/+89 LDU, not 90)
     lo = min(primitive_bounds(p)[0][0] for p in frame)
