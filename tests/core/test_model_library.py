@@ -7,16 +7,17 @@ without a library file from the MPD itself; the checks are in ``model_checks.py`
 * every tyre and rim turns about the lateral axis on a coaxial Technic axle through it;
 * the straight beams along the chassis make two rails, one each side, spanning the wheelbase;
 * the parts' contact graph (boxes of their real triangles within 2 LDU = 0.8 mm; cables left
-  out) is one piece; for two presets also with the real triangles (two triangles within 2 LDU
-  or crossing), which finds the semitrailer held only where its rails rest on the drive motor
-  (a strict xfail);
-* no EV3 brick or motor overlaps a beam;
+  out) is one piece; for four presets, and a tractor whose fifth wheel stands clear of its motor
+  (the semitrailer held by its kingpin alone), also with the real triangles (two triangles within
+  2 LDU or crossing);
+* no EV3 brick or motor overlaps a beam; a tandem's motor clears the EV3 brick and the
+  differentials;
 * every part's library title is its catalogue name.
 
 All five presets, a configuration with a pusher axle and a tandem, and hypothesis-generated
 variants of module kinds and stations (the ones the layout check accepts), tractors with a fifth
-wheel and a semitrailer among them. Every drive motor finds a place on the rails, on their
-lengthened rear end where the deck modules cover them (build.drive_motor_place_mm).
+wheel and a semitrailer among them. Every drive axle's and tandem's motor finds a place on the
+rails, on their lengthened rear end where the deck modules cover them (build.drive_motor_place_mm).
 """
 
 from __future__ import annotations
@@ -78,17 +79,29 @@ def test_tractor_semitrailer_motor_behind_the_fifth_wheel_on_the_lengthened_rail
     assert b.frame.target_rear_mm == 200.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="a tandem's motor lies lengthwise between the rails on both carriers, 39 mm above the rails' top, and "
-    "stays there under a deck module: on 8x4-tandem-steer it cuts 31 mm into the EV3 brick (measured with the "
-    "real library; build.drive_motor_place_mm moves only a drive_axle's motor)",
-)
 def test_tandem_motor_clear_of_the_ev3_brick(ldraw_library):
+    # the EV3 brick covers 112..224 mm and the tandem's pair centre is 228 mm (axles 200 and 256):
+    # the motor group (36 mm each side of the motor's middle) goes to the first hole whose group
+    # clears the brick, 264 mm (36 mm behind the pair centre), its long pins in holes 232 and 296 mm
+    b = lego_build(preset_configuration("8x4-tandem-steer"))
+    tandem = next(pm for pm in b.modules if pm.kind == ModuleKind.TANDEM_DRIVE)
+    holes = (round((b.frame.front_mm + 4) / 8), round((b.frame.rear_mm - 4) / 8))
+    assert drive_motor_place_mm(b.modules, tandem, holes) == 36.0
     parts = mc.placed_model(ldraw.mpd(preset_configuration("8x4-tandem-steer")), ldraw_library)
     motors = [p for p in parts if p.number == "95658"]
     bricks = [p for p in parts if p.number == "95646c01"]
     assert max(mc._depth(m, b) for m in motors for b in bricks) <= 0.5
+    # nor does it cut a differential (62821) any more: it lies on the rails' top, 12 mm above their tops
+    diffs = [p for p in parts if p.number == "62821"]
+    assert max(mc._depth(m, d) for m in motors for d in diffs) <= 0.5
+
+
+@pytest.mark.parametrize("pid", ["6x4", "8x4-tandem-steer"])
+def test_tandem_parts_touch_with_their_real_triangles(ldraw_library, pid):
+    parts = mc.placed_model(ldraw.mpd(preset_configuration(pid)), ldraw_library)
+    comps = mc.contact_components(parts, triangles=True)
+    loose = [[(p.number, tuple(((p.lo + p.hi) / 2).round(1))) for p in c] for c in sorted(comps, key=len)[:-1]]
+    assert len(comps) == 1, f"{len(comps)} pieces; apart from the largest: {loose}"
 
 
 def _pusher_and_tandem():
@@ -205,14 +218,10 @@ def test_preset_parts_touch_with_their_real_triangles(ldraw_library, pid):
     assert len(comps) == 1, f"{len(comps)} pieces; apart from the largest: {loose}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the semitrailer touches the tractor only where its rails rest on a drive motor: its kingpin (43093) "
-    "stands in the open centre of the trailer's kingpin plate (64179) and meets no trailer part (measured: on the "
-    "tractor-semitrailer preset without its motor the model is two pieces, 127 and 140 parts)",
-)
 def test_semitrailer_held_by_its_kingpin_with_the_real_triangles(ldraw_library):
-    # a 6x2 tractor with the fifth wheel behind its motor (not under the trailer): two pieces today
+    # a 6x2 tractor with the fifth wheel behind its motor (not under the trailer): the trailer holds
+    # on by its kingpin alone (the kingpin plate, the H-shaped beam in its opening on two long pins,
+    # the kingpin's pin end in the H's middle hole, its axle end on the fifth wheel's socket axle)
     c = preset_configuration("6x2-tag")
     truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + 1.0)
     config = dataclasses.replace(c, truck=truck, modules=c.modules + (Module("fifth", ModuleKind.FIFTH_WHEEL, 5.2),),
