@@ -309,3 +309,22 @@ def meshes_meet(a: np.ndarray, b: np.ndarray, tol: float) -> bool:
         start += step
         step = min(2 * step, 16384)
     return False
+
+
+def steered_pusher_tag_8x4():
+    """The 8x4-tandem-steer preset, 1 m longer, plus a steered pusher (k 0.3), a steered tag
+    (k -0.3) and a battery box: 5 motors/actuators, so one NXTMMX motor multiplexer
+    (ceil((5 - 4) / 2) = 1, the build's rule). Shared by the geometry, LDraw and library tests."""
+    import dataclasses
+
+    from pibrick.core.config.configuration import Module, ModuleKind
+    from pibrick.core.config.presets import preset_configuration
+
+    c = preset_configuration("8x4-tandem-steer")
+    truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + 1.0)
+    mods = c.modules + (
+        Module("pusher", ModuleKind.PUSHER_AXLE, 3.5, steer_ratio=0.3),
+        Module("tag", ModuleKind.TAG_AXLE, 7.6, steer_ratio=-0.3),
+        Module("batt", ModuleKind.BATTERY, 1.0),
+    )
+    return dataclasses.replace(c, truck=truck, modules=mods)

@@ -2,8 +2,9 @@
 
 import dataclasses
 
+import model_checks as mc
 import pytest
-from pibrick.core.config.configuration import Module, ModuleKind
+from pibrick.core.config.configuration import ModuleKind
 from pibrick.core.config.presets import preset_configuration, preset_ids
 from pibrick.core.errors import InvalidParameter
 from pibrick.core.lego import geometry as g
@@ -15,16 +16,8 @@ SPEC_IDS = [f"{s.kind.value}-{s.variant}" for s in SPECS]
 
 
 def _mux_config():
-    """8x4 preset plus a steered pusher and a steered tag (5 motors/actuators) and a battery box:
-    one NXTMMX motor multiplexer (ceil((5 - 4) / 2) = 1, build.py rules)."""
-    c = preset_configuration("8x4-tandem-steer")
-    truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + 1.0)
-    mods = c.modules + (
-        Module("pusher", ModuleKind.PUSHER_AXLE, 3.5, steer_ratio=0.3),
-        Module("tag", ModuleKind.TAG_AXLE, 7.6, steer_ratio=-0.3),
-        Module("batt", ModuleKind.BATTERY, 1.0),
-    )
-    return dataclasses.replace(c, truck=truck, modules=mods)
+    """The 8x4 preset plus a steered pusher and tag and a battery box (model_checks): one NXTMMX."""
+    return mc.steered_pusher_tag_8x4()
 
 
 @pytest.mark.parametrize("spec", SPECS, ids=SPEC_IDS)

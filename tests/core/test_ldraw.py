@@ -240,17 +240,9 @@ def test_numbers_format():
 
 
 def test_multiplexer_build_passes_the_validator():
-    from pibrick.core.config.configuration import Module
+    import model_checks
 
-    # the 8x4 preset plus a steered pusher and tag and a battery box needs one NXTMMX (test_geometry)
-    c = preset_configuration("8x4-tandem-steer")
-    truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + 1.0)
-    mods = c.modules + (
-        Module("pusher", ModuleKind.PUSHER_AXLE, 3.5, steer_ratio=0.3),
-        Module("tag", ModuleKind.TAG_AXLE, 7.6, steer_ratio=-0.3),
-        Module("batt", ModuleKind.BATTERY, 1.0),
-    )
-    c = dataclasses.replace(c, truck=truck, modules=mods)
+    c = model_checks.steered_pusher_tag_8x4()  # needs one NXTMMX (test_geometry)
     b = lego_build(c)
     doc = validate_mpd(ldraw.mpd(c))
     assert "pibrick-nxtmmx.dat" in doc["files"] and "58119.dat" not in doc["files"]

@@ -96,14 +96,6 @@ def test_tandem_motor_clear_of_the_ev3_brick(ldraw_library):
     assert max(mc._depth(m, d) for m in motors for d in diffs) <= 0.5
 
 
-@pytest.mark.parametrize("pid", ["6x4", "8x4-tandem-steer"])
-def test_tandem_parts_touch_with_their_real_triangles(ldraw_library, pid):
-    parts = mc.placed_model(ldraw.mpd(preset_configuration(pid)), ldraw_library)
-    comps = mc.contact_components(parts, triangles=True)
-    loose = [[(p.number, tuple(((p.lo + p.hi) / 2).round(1))) for p in c] for c in sorted(comps, key=len)[:-1]]
-    assert len(comps) == 1, f"{len(comps)} pieces; apart from the largest: {loose}"
-
-
 def _pusher_and_tandem():
     c = preset_configuration("6x4")
     mods = c.modules + (Module("pusher", ModuleKind.PUSHER_AXLE, 3.2, steer_ratio=0.0),)
@@ -118,14 +110,7 @@ def test_pusher_axle_and_tandem_with_the_real_library(ldraw_library):
 
 
 def test_steered_pusher_tag_and_deck_modules_with_the_real_library(ldraw_library):
-    c = preset_configuration("8x4-tandem-steer")
-    truck = dataclasses.replace(c.truck, chassis_length_m=c.truck.chassis_length_m + 1.0)
-    mods = c.modules + (
-        Module("pusher", ModuleKind.PUSHER_AXLE, 3.5, steer_ratio=0.3),
-        Module("tag", ModuleKind.TAG_AXLE, 7.6, steer_ratio=-0.3),
-        Module("batt", ModuleKind.BATTERY, 1.0),
-    )
-    _check(dataclasses.replace(c, truck=truck, modules=mods), ldraw_library)
+    _check(mc.steered_pusher_tag_8x4(), ldraw_library)
 
 
 _EXTRA = (ModuleKind.TAG_AXLE, ModuleKind.PUSHER_AXLE, ModuleKind.BALLAST, ModuleKind.BATTERY)
@@ -210,7 +195,7 @@ def test_triangle_pair_distance_of_hand_made_triangles():
     assert mc.meshes_meet(a, b, 2.0) and not mc.meshes_meet(a, b, 1.9)
 
 
-@pytest.mark.parametrize("pid", ["6x2-tag", "tractor-semitrailer"])
+@pytest.mark.parametrize("pid", ["6x2-tag", "tractor-semitrailer", "6x4", "8x4-tandem-steer"])
 def test_preset_parts_touch_with_their_real_triangles(ldraw_library, pid):
     parts = mc.placed_model(ldraw.mpd(preset_configuration(pid)), ldraw_library)
     comps = mc.contact_components(parts, triangles=True)

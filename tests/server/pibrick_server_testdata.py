@@ -24,3 +24,19 @@ FULL_3AXLE = {
         {"station_m": 5.55, "cornering_stiffness_n_per_rad": 400000, "steer_ratio": 0.0},
     ],
 }
+
+
+def scaled_vehicle(vehicle: dict, k_l: float, mass_ratio: float, stiffness_ratio: float) -> dict:
+    """A geometrically similar vehicle: lengths / k_l, mass * mass_ratio, I_z * mass_ratio / k_l^2,
+    axle stiffnesses * stiffness_ratio."""
+    import copy
+
+    v = copy.deepcopy(vehicle)
+    v["name"] = "scaled"
+    v["mass_kg"] = vehicle["mass_kg"] * mass_ratio
+    v["yaw_inertia_kgm2"] = vehicle["yaw_inertia_kgm2"] * mass_ratio / k_l**2
+    v["cog_station_m"] = vehicle["cog_station_m"] / k_l
+    for a in v["axles"]:
+        a["station_m"] = a["station_m"] / k_l
+        a["cornering_stiffness_n_per_rad"] = a["cornering_stiffness_n_per_rad"] * stiffness_ratio
+    return v

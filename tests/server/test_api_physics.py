@@ -8,20 +8,7 @@ import math
 import numpy as np
 import pytest
 import tyre_reference
-from pibrick_server_testdata import FULL_2AXLE, FULL_3AXLE
-
-
-def _scaled(vehicle: dict, k_l: float, mass_ratio: float, stiffness_ratio: float) -> dict:
-    """A geometrically similar vehicle: lengths / k_l, mass * mass_ratio, I_z * mass_ratio / k_l^2."""
-    v = copy.deepcopy(vehicle)
-    v["name"] = "scaled"
-    v["mass_kg"] = vehicle["mass_kg"] * mass_ratio
-    v["yaw_inertia_kgm2"] = vehicle["yaw_inertia_kgm2"] * mass_ratio / k_l**2
-    v["cog_station_m"] = vehicle["cog_station_m"] / k_l
-    for a in v["axles"]:
-        a["station_m"] = a["station_m"] / k_l
-        a["cornering_stiffness_n_per_rad"] = a["cornering_stiffness_n_per_rad"] * stiffness_ratio
-    return v
+from pibrick_server_testdata import FULL_2AXLE, FULL_3AXLE, scaled_vehicle
 
 
 def _analysis(client, full, scale, speed=15.0, steer=2.0, length_scale=None):
@@ -39,7 +26,7 @@ def test_two_axle_steady_state_matches_the_textbook_understeer_formula(client):
     c_f, c_r = 400000.0, 700000.0
     K = m * (l_r * c_r - l_f * c_f) / (L * c_f * c_r)
     R = (L + K * u**2) / delta
-    scale = _scaled(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
+    scale = scaled_vehicle(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
     res = _analysis(client, FULL_2AXLE, scale, u, 2.0)
     ss = res["full_size"]["steady_state"]
     assert ss["turning_radius_m"] == pytest.approx(R, rel=1e-9)
@@ -61,7 +48,7 @@ def test_two_axle_steady_state_matches_the_textbook_understeer_formula(client):
 
 def test_a_similar_scale_model_reproduces_the_full_size_radius(client):
     # exact similarity (every Pi group equal) -> deviations 0, similarity error 0 and k_l R_s = R_f
-    scale = _scaled(FULL_3AXLE, 25.0, 1 / 10000, 1 / 12000)
+    scale = scaled_vehicle(FULL_3AXLE, 25.0, 1 / 10000, 1 / 12000)
     res = _analysis(client, FULL_3AXLE, scale, 20.0, 1.5)
     assert res["scale_factors"]["length"] == pytest.approx(25.0, rel=1e-12)
     assert [g["name"] for g in res["pi_groups"]][:4] == ["Pi_I", "Pi_C,1", "Pi_C,2", "Pi_C,3"]
@@ -77,7 +64,7 @@ def test_a_similar_scale_model_reproduces_the_full_size_radius(client):
 
 
 def test_negative_steer_turns_right(client):
-    scale = _scaled(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
+    scale = scaled_vehicle(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
     res = _analysis(client, FULL_2AXLE, scale, 15.0, -2.0)
     assert res["full_size"]["steady_state"]["turning_radius_m"] < 0
     assert res["predicted_full_size_turning_radius_m"] < 0
@@ -87,7 +74,7 @@ def test_null_inertia_and_stiffness_are_estimated_and_said_so(client):
     full = copy.deepcopy(FULL_2AXLE)
     full["yaw_inertia_kgm2"] = None
     full["axles"][1]["cornering_stiffness_n_per_rad"] = None
-    scale = _scaled(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
+    scale = scaled_vehicle(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
     res = _analysis(client, full, scale)
     text = " ".join(res["assumptions"])
     assert "full_size.yaw_inertia_kgm2 estimated" in text
@@ -100,7 +87,7 @@ def test_null_inertia_and_stiffness_are_estimated_and_said_so(client):
 
 
 def test_axle_count_mismatch_names_the_field(client):
-    scale = _scaled(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
+    scale = scaled_vehicle(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
     body = {"full_size": FULL_3AXLE, "scale_model": scale, "speed_mps": 10, "steer_deg": 1}
     r = client.post("/api/v1/analysis", json=body)
     assert r.status_code == 422
@@ -118,7 +105,7 @@ def test_axle_count_mismatch_names_the_field(client):
     ],
 )
 def test_bad_analysis_bodies_answer_422_naming_the_field(client, patch, loc, text):
-    body = {"full_size": FULL_2AXLE, "scale_model": _scaled(FULL_2AXLE, 25, 1e-4, 1e-4), "speed_mps": 10, "steer_deg": 1}
+    body = {"full_size": FULL_2AXLE, "scale_model": scaled_vehicle(FULL_2AXLE, 25, 1e-4, 1e-4), "speed_mps": 10, "steer_deg": 1}
     body.update(patch)
     r = client.post("/api/v1/analysis", json=body)
     assert r.status_code == 422
@@ -129,7 +116,7 @@ def test_bad_analysis_bodies_answer_422_naming_the_field(client, patch, loc, tex
 def test_core_domain_errors_carry_the_body_path(client):
     full = copy.deepcopy(FULL_3AXLE)
     full["axles"][2]["station_m"] = 4.0  # behind axle 2 at 4.2: not front to rear
-    body = {"full_size": full, "scale_model": _scaled(FULL_3AXLE, 25, 1e-4, 1e-4), "speed_mps": 10, "steer_deg": 1}
+    body = {"full_size": full, "scale_model": scaled_vehicle(FULL_3AXLE, 25, 1e-4, 1e-4), "speed_mps": 10, "steer_deg": 1}
     r = client.post("/api/v1/analysis", json=body)
     assert r.status_code == 422
     (err,) = r.json()["detail"]

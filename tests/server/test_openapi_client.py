@@ -12,7 +12,6 @@ runs were drawn on) or against what the same server answered to another call.
 
 from __future__ import annotations
 
-import copy
 import importlib
 import json
 import math
@@ -28,7 +27,7 @@ import numpy as np
 import pytest
 from pibrick.server.devserver import ServerProcess, ServerStartError
 from pibrick.server.middleware import PUBLIC_API
-from pibrick_server_testdata import FULL_2AXLE
+from pibrick_server_testdata import FULL_2AXLE, scaled_vehicle
 
 ROOT = Path(__file__).resolve().parents[2]
 GENERATOR_CONFIG = ROOT / "docs" / "openapi-python-client.yaml"
@@ -114,16 +113,6 @@ def assert_whole(r) -> None:
     assert r.parsed.to_dict() == json.loads(r.content)
 
 
-def _scaled(vehicle: dict, k_l: float, mass_ratio: float, stiffness_ratio: float) -> dict:
-    v = copy.deepcopy(vehicle)
-    v["name"] = "scaled"
-    v["mass_kg"] = vehicle["mass_kg"] * mass_ratio
-    v["yaw_inertia_kgm2"] = vehicle["yaw_inertia_kgm2"] * mass_ratio / k_l**2
-    v["cog_station_m"] = vehicle["cog_station_m"] / k_l
-    for a in v["axles"]:
-        a["station_m"] /= k_l
-        a["cornering_stiffness_n_per_rad"] *= stiffness_ratio
-    return v
 
 
 def _understeer_radius(u: float, steer_deg: float) -> float:
@@ -215,7 +204,7 @@ def test_operation_ids_are_unique_and_every_json_answer_has_a_schema(spec):
 
 
 def test_physics_endpoints(gen, client):
-    scale = _scaled(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
+    scale = scaled_vehicle(FULL_2AXLE, 25.0, 1 / 9000, 1 / 10000)
     body = model(gen, "AnalysisRequest").from_dict(
         {"full_size": FULL_2AXLE, "scale_model": scale, "length_scale": None, "speed_mps": 15.0, "steer_deg": 2.0}
     )

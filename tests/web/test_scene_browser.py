@@ -24,6 +24,7 @@ from pibrick.core.config.serialization import configuration_to_dict
 from pibrick.server.storage import open_store
 from pibrick.web.scene.scene import MM
 from pibrick.web.scene.service import SceneService
+from scene_camera import project
 
 pytestmark = pytest.mark.browser
 
@@ -81,22 +82,6 @@ def _image(png: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
 
 
-def _project(camera, point) -> tuple[float, float]:
-    """Pixel of a world point for viser's camera (P_world = R p_camera + t; camera x right,
-    y down, z forward; square pixels from the vertical fov)."""
-    w, x, y, z = camera.wxyz
-    r = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    pc = r.T @ (np.asarray(point, dtype=float) - np.asarray(camera.position, dtype=float))
-    f = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
-    return (0.5 * camera.image_width + f * pc[0] / pc[2], 0.5 * camera.image_height + f * pc[1] / pc[2])
-
-
 @pytest.mark.parametrize("scene", ["shapes", "meshes"], indirect=True)
 def test_the_scene_page_renders_a_non_empty_canvas(scene, scene_page, tmp_path):
     page, session = scene_page
@@ -126,8 +111,8 @@ def test_a_mouse_drag_on_the_gizmo_moves_the_axle_and_saves(scene_page, scene):
     session._on_change = lambda s, o: outcomes.append(o)
     # the x arrow of the gizmo (scale 0.06) lies along +x from the module origin
     handle_pt = (start_mm * MM + 0.035, 0.0, 0.0)
-    u, v = _project(cam, handle_pt)
-    u2, v2 = _project(cam, (handle_pt[0] - 0.03, 0.0, 0.0))  # 30 mm forward along the chassis
+    u, v = project(cam, handle_pt)
+    u2, v2 = project(cam, (handle_pt[0] - 0.03, 0.0, 0.0))  # 30 mm forward along the chassis
     canvas_box = page.locator("canvas[data-engine]").first.bounding_box()
     sx, sy = canvas_box["width"] / cam.image_width, canvas_box["height"] / cam.image_height
     page.mouse.move(canvas_box["x"] + u * sx, canvas_box["y"] + v * sy)

@@ -25,24 +25,9 @@ import numpy as np
 import pytest
 from pibrick.server.devserver import free_port
 from pibrick.web.scene.scene import MM
+from scene_camera import project
 
 pytestmark = pytest.mark.browser
-
-
-def _project(camera, point) -> tuple[float, float]:
-    """Pixel of a world point for viser's camera (as tests/web/test_scene_browser.py: pinhole,
-    P_world = R p_camera + t, camera x right, y down, z forward, vertical fov)."""
-    w, x, y, z = camera.wxyz
-    r = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    pc = r.T @ (np.asarray(point, dtype=float) - np.asarray(camera.position, dtype=float))
-    f = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
-    return (0.5 * camera.image_width + f * pc[0] / pc[2], 0.5 * camera.image_height + f * pc[1] / pc[2])
 
 
 @pytest.fixture(scope="module")
@@ -117,8 +102,8 @@ def test_the_embedded_scene_shows_and_edits_the_open_configuration(browser, embe
         cam = session.client.camera
         start_mm = session.position_mm["drive"]
         handle_pt = (start_mm * MM + 0.035, 0.0, 0.0)  # the x arrow of the gizmo (scale 0.06)
-        u, v = _project(cam, handle_pt)
-        u2, v2 = _project(cam, (handle_pt[0] - 0.03, 0.0, 0.0))  # 30 mm forward
+        u, v = project(cam, handle_pt)
+        u2, v2 = project(cam, (handle_pt[0] - 0.03, 0.0, 0.0))  # 30 mm forward
         box = page.frame_locator("#scene-frame").locator("canvas[data-engine]").first.bounding_box()
         sx, sy = box["width"] / cam.image_width, box["height"] / cam.image_height
         page.mouse.move(box["x"] + u * sx, box["y"] + v * sy)
@@ -187,7 +172,7 @@ def test_the_embedded_scene_frames_a_whole_tractor_semitrailer_at_1280x800(brows
         lo, hi = session.extent
         assert hi[0] - lo[0] > 0.5  # the trailer is in the extent (a tractor alone is ~0.3 m of LEGO)
         for corner in np.array(np.meshgrid(*zip(lo, hi, strict=True))).T.reshape(-1, 3):
-            px, py = _project(cam, corner)
+            px, py = project(cam, corner)
             assert 0 <= px <= cam.image_width and 0 <= py <= cam.image_height, (corner, px, py)
         # the control panel starts minimised: the scene's canvas is not covered by its GUI
         gui = page.frame_locator("#scene-frame").get_by_text("New from preset")
